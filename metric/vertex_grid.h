@@ -1,0 +1,94 @@
+// Uniform grid of vertex positions for the radius queries of the incremental
+// trackers (which windows and curvature regions an edit reaches).
+#pragma once
+
+#include "metric/surface.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace msdm {
+
+/// Radius queries are made a little larger than the regions they stand for
+/// (the flood's inside test carries a relative margin of 1e-9, SPEC clip
+/// quirks).
+constexpr double kQueryReach = 1.0 + 1e-6;
+
+inline bool same_box(const BoundingBox& a, const BoundingBox& b) { return a.min == b.min && a.max == b.max; }
+
+/// Uniform grid of vertex positions for radius queries; cell lists are
+/// doubly linked so that a move or a removal is O(1).
+class VertexGrid {
+ public:
+  void build(const std::vector<Vec3>& points, const std::vector<char>& present, const BoundingBox& box,
+             double cell) {
+    origin_ = box.min;
+    const Vec3 extent = box.max - box.min;
+    // At most ~4M cells: a larger cell only makes queries test more vertices.
+    const double volume_cells = 4.0e6;
+    double c = std::max(cell, 1e-300);
+    for (;;) {
+      for (int k = 0; k < 3; ++k) dims_[k] = std::max(1, int(std::ceil(extent[k] / c)) + 1);
+      if (double(dims_[0]) * dims_[1] * dims_[2] <= volume_cells) break;
+      c *= 1.5;
+    }
+    inv_cell_ = 1.0 / c;
+    head_.assign(std::size_t(dims_[0]) * dims_[1] * dims_[2], -1);
+    next_.assign(points.size(), -1);
+    prev_.assign(points.size(), -1);
+    cell_.assign(points.size(), -1);
+    for (std::size_t v = 0; v < points.size(); ++v)
+      if (present[v]) insert(int(v), points[v]);
+  }
+  void insert(int v, const Vec3& p) {
+    const int c = cell_of(p);
+    cell_[v] = c;
+    prev_[v] = -1;
+    next_[v] = head_[c];
+    if (head_[c] >= 0) prev_[head_[c]] = v;
+    head_[c] = v;
+  }
+  void erase(int v) {
+    const int c = cell_[v];
+    if (c < 0) return;
+    if (prev_[v] >= 0) next_[prev_[v]] = next_[v];
+    else head_[c] = next_[v];
+    if (next_[v] >= 0) prev_[next_[v]] = prev_[v];
+    cell_[v] = next_[v] = prev_[v] = -1;
+  }
+  bool contains(int v) const { return cell_[v] >= 0; }
+  template <class F>
+  void for_each_near(const Vec3& centre, double radius, const std::vector<Vec3>& points, F&& f) const {
+    int lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = clamp_index(k, (centre[k] - radius - origin_[k]) * inv_cell_);
+      hi[k] = clamp_index(k, (centre[k] + radius - origin_[k]) * inv_cell_);
+    }
+    const double r2 = radius * radius;
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int x = lo[0]; x <= hi[0]; ++x)
+          for (int v = head_[(std::size_t(z) * dims_[1] + y) * dims_[0] + x]; v >= 0; v = next_[v])
+            if ((points[v] - centre).squaredNorm() <= r2) f(v);
+  }
+
+ private:
+  int clamp_index(int k, double t) const {
+    if (!(t > 0.0)) return 0;
+    if (t >= dims_[k] - 1) return dims_[k] - 1;
+    return int(t);
+  }
+  int cell_of(const Vec3& p) const {
+    const int x = clamp_index(0, (p[0] - origin_[0]) * inv_cell_);
+    const int y = clamp_index(1, (p[1] - origin_[1]) * inv_cell_);
+    const int z = clamp_index(2, (p[2] - origin_[2]) * inv_cell_);
+    return int((std::size_t(z) * dims_[1] + y) * dims_[0] + x);
+  }
+  Vec3 origin_ = Vec3::Zero();
+  double inv_cell_ = 1.0;
+  int dims_[3] = {1, 1, 1};
+  std::vector<int> head_, next_, prev_, cell_;
+};
+
+}  // namespace msdm
