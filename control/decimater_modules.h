@@ -82,7 +82,8 @@ class ModMsdm2BudgetT : public ModMsdm2BaseT<MeshT> {
 };
 
 /// Float module: priority = the increase of the pooled sum of local^3 the
-/// collapse makes (0 when it decreases it); ILLEGAL_COLLAPSE over the budget.
+/// collapse makes (of the value, for a symmetric engine; 0 when it
+/// decreases); ILLEGAL_COLLAPSE over the budget.
 template <class MeshT>
 class ModMsdm2CostT : public ModMsdm2BaseT<MeshT> {
  public:
@@ -96,7 +97,11 @@ class ModMsdm2CostT : public ModMsdm2BaseT<MeshT> {
       ++this->vetoed_;
       return Base::ILLEGAL_COLLAPSE;
     }
-    return float(std::max(0.0, after.pooled_sum - now.pooled_sum));
+    // One direction: the change of its pooled sum; symmetric: of the value
+    // (two sums over different vertex sets).
+    const double cost = this->engine_->sides() == Msdm2Sides::symmetric ? after.value - now.value
+                                                                         : after.pooled_sum - now.pooled_sum;
+    return float(std::max(0.0, cost));
   }
 };
 

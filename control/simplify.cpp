@@ -36,7 +36,8 @@ class Simplifier {
       : mesh_(mesh), opt_(opt), box_(bounding_box(mesh)) {
     // Quadric order to a vertex count needs no metric until the end.
     if (opt.order == CollapseOrder::perceptual || opt.max_msdm2 > 0.0)
-      engine_ = std::make_unique<Msdm2Engine>(reference, mesh, opt.metric);
+      engine_ = std::make_unique<Msdm2Engine>(reference, mesh, opt.metric,
+                                              opt.symmetric ? Msdm2Sides::symmetric : Msdm2Sides::forward);
     version_.assign(mesh.n_vertices(), 0);
     {
       quadric_.assign(mesh.n_vertices(), Quadric());
@@ -76,7 +77,9 @@ class Simplifier {
       if (opt_.max_msdm2 > 0.0) {
         // The candidate's cost may be stale (edits nearby since): the budget is
         // checked on the current state, exactly.
-        if (engine_->score_after_collapse(h).value > opt_.max_msdm2) {
+        // The budget less 1e-12 relative: the final score is re-measured on the
+        // rebuilt mesh, whose triangles may start at another corner (rounding).
+        if (engine_->score_after_collapse(h).value > opt_.max_msdm2 * (1.0 - 1e-12)) {
           ++res.refused_by_budget;
           continue;  // re-queued when a neighbour changes
         }
@@ -101,9 +104,8 @@ class Simplifier {
       }
     }
     res.tracked_value = engine_ ? engine_->value() : -1.0;
-    mesh_.garbage_collection();
-    res.vertices_out = mesh_.n_vertices();
-    res.faces_out = mesh_.n_faces();
+    res.vertices_out = live_vertices();
+    res.faces_out = live_faces();
     return res;
   }
 
@@ -155,7 +157,10 @@ class Simplifier {
   /// Queues vertex v with its legal outgoing collapse of least quadric error,
   /// ranked by that error or, in perceptual order, by the change of the
   /// pooled sum of local^3 it makes (exact what-if; the global value is the
-  /// cube root of that sum's mean).
+  /// cube root of that sum's mean, and every collapse removes one vertex, so
+  /// this ranks as the value after the collapse does). The symmetric score
+  /// has two sums over different vertex sets: there the change of the value
+  /// itself.
   void push(int v) {
     ++version_[v];
     const Mesh::VertexHandle vh(v);
@@ -173,7 +178,9 @@ class Simplifier {
     if (best_h < 0) return;
     if (opt_.order == CollapseOrder::perceptual) {
       if (!engine_) return;
-      best = engine_->score_after_collapse(Mesh::HalfedgeHandle(best_h)).pooled_sum - engine_->score().pooled_sum;
+      const Msdm2Score after = engine_->score_after_collapse(Mesh::HalfedgeHandle(best_h));
+      const Msdm2Score now = engine_->score();
+      best = opt_.symmetric ? after.value - now.value : after.pooled_sum - now.pooled_sum;
     }
     heap_.push({best, v, best_h, version_[v]});
   }
@@ -191,17 +198,23 @@ class Simplifier {
 
 namespace {
 
-/// The mesh built afresh from its vertices and faces, as loading the written
-/// file builds it (same halfedge order, hence the same score to the last bit
-/// as `msdm compare` on the file).
+/// The mesh built afresh from its live vertices and faces, both in their
+/// order (OpenMesh's garbage collection would move the last ones into the
+/// holes: the face order decides SPEC's projection ties, and the engine ranked
+/// the collapses with this order), as loading the written file builds it
+/// (same halfedge order, hence the same score to the last bit as `msdm
+/// compare` on the file).
 Mesh rebuilt(const Mesh& mesh) {
   Mesh out;
   out.reserve(mesh.n_vertices(), mesh.n_edges(), mesh.n_faces());
-  for (auto v : mesh.vertices()) out.add_vertex(mesh.point(v));
+  std::vector<Mesh::VertexHandle> index(mesh.n_vertices());
+  for (auto v : mesh.vertices())
+    if (!mesh.status(v).deleted()) index[v.idx()] = out.add_vertex(mesh.point(v));
   std::vector<Mesh::VertexHandle> face;
   for (auto f : mesh.faces()) {
+    if (mesh.status(f).deleted()) continue;
     face.clear();
-    for (auto v : mesh.fv_range(f)) face.push_back(Mesh::VertexHandle(v.idx()));
+    for (auto v : mesh.fv_range(f)) face.push_back(index[v.idx()]);
     out.add_face(face);
   }
   return out;
@@ -216,7 +229,7 @@ SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions
     res = s.run();
   }
   mesh = rebuilt(mesh);
-  res.value = msdm2_direction(Surface::from_mesh(reference), Surface::from_mesh(mesh), options.metric).value;
+  res.value = msdm2(Surface::from_mesh(reference), Surface::from_mesh(mesh), options.symmetric, options.metric).value;
   return res;
 }
 

@@ -22,8 +22,12 @@ enum class CollapseOrder {
 
 struct SimplifyOptions {
   CollapseOrder order = CollapseOrder::perceptual;
-  /// Largest MSDM2 (direction simplified -> input, SPEC) allowed; <= 0: no budget.
+  /// Largest MSDM2 allowed (direction simplified -> input, SPEC; the mean of
+  /// both directions with `symmetric`); <= 0: no budget.
   double max_msdm2 = 0.0;
+  /// The budget, the perceptual order and the reported value are of the
+  /// symmetric MSDM2 (SPEC step 4) instead of the one direction.
+  bool symmetric = false;
   /// Stop at this many vertices (0: as few as the budget allows).
   std::size_t target_vertices = 0;
   Msdm2Options metric;
@@ -37,7 +41,7 @@ struct SimplifyResult {
   std::size_t collapses = 0;
   std::size_t refused_by_budget = 0;  ///< candidates popped and refused because they would exceed the budget
   double tracked_value = 0.0;         ///< the engine's score at the end (-1 when no engine ran)
-  double value = 0.0;                 ///< MSDM2 of the result re-measured from scratch
+  double value = 0.0;                 ///< MSDM2 of the result re-measured from scratch (symmetric with `symmetric`)
 };
 
 /// Simplifies `mesh` (which starts as a copy of `reference`, or any earlier
@@ -46,7 +50,8 @@ struct SimplifyResult {
 /// face keeps a positive dot product with its normal before), moves no
 /// boundary vertex and no vertex that spans the bounding box (so maxdim, the
 /// metric's unit, stays that of the input). With a budget, no collapse that
-/// would take MSDM2 over it is made. The mesh is garbage-collected at the end.
+/// would take MSDM2 over it is made. At the end the mesh is rebuilt from its
+/// live vertices and faces, in their order.
 /// Throws msdm::Error as msdm2().
 SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions& options);
 

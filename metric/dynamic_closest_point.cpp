@@ -426,6 +426,12 @@ bool DynamicClosestPoint::indexed(int f) const {
   return f >= 0 && f < int(impl_->is_indexed.size()) && impl_->is_indexed[f];
 }
 int DynamicClosestPoint::face_count() const { return int(impl_->live.size()); }
+void DynamicClosestPoint::face_box(int f, Vec3& lo, Vec3& hi) const {
+  if (!indexed(f)) throw Error("dynamic closest point: face " + std::to_string(f) + " is not indexed");
+  const Impl::FaceBox& b = impl_->boxes[f];
+  lo = Vec3(b.lo[0], b.lo[1], b.lo[2]);
+  hi = Vec3(b.hi[0], b.hi[1], b.hi[2]);
+}
 double DynamicClosestPoint::absolute_tolerance() const { return impl_->absolute_tolerance; }
 double DynamicClosestPoint::slack() const { return impl_->slack; }
 

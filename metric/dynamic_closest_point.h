@@ -58,6 +58,9 @@ class DynamicClosestPoint {
   bool indexed(int f) const;
   /// Number of indexed faces.
   int face_count() const;
+  /// The bounding box of face f as it was indexed (its geometry at
+  /// insert_face). Throws Error if f is not indexed.
+  void face_box(int f, Vec3& lo, Vec3& hi) const;
 
   /// The closest point of the indexed triangles to q (SPEC tie rule). No
   /// indexed triangle, or non-finite q with no finite distance: face -1,

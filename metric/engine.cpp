@@ -1,6 +1,7 @@
 #include "metric/engine.h"
 
 #include <algorithm>
+#include <limits>
 
 namespace msdm {
 
@@ -63,14 +64,63 @@ void collapsed_ring(const Mesh& mesh, int p, int v0, int v1, Mesh::FaceHandle fl
 
 }  // namespace
 
-Msdm2Engine::Msdm2Engine(const Mesh& reference, Mesh& working, const Msdm2Options& options)
-    : mesh_(working), r_(Surface::from_mesh(reference)), d_(Surface::from_mesh(working)) {
-  tracker_ = std::make_unique<Msdm2Tracker>(r_, d_, options, true);
+Msdm2Engine::Msdm2Engine(const Mesh& reference, Mesh& working, const Msdm2Options& options, Msdm2Sides sides)
+    : mesh_(working), sides_(sides), r_(Surface::from_mesh(reference)), d_(Surface::from_mesh(working)) {
+  // Triangles by OpenMesh face index (from_mesh leaves deleted faces out), so
+  // that a collapse rewrites them in place; the order of the live ones, and so
+  // SPEC's tie rule, is that of from_mesh.
+  d_.triangles.assign(working.n_faces(), {0, 0, 0});
+  alive_.assign(working.n_faces(), 0);
+  for (auto f : working.faces()) {
+    if (working.status(f).deleted()) continue;
+    int k = 0;
+    for (auto v : working.fv_range(f)) d_.triangles[f.idx()][k++] = v.idx();
+    alive_[f.idx()] = 1;
+  }
+  if (sides != Msdm2Sides::backward) tracker_ = std::make_unique<Msdm2Tracker>(r_, d_, options, true);
+  if (sides != Msdm2Sides::forward) backward_ = std::make_unique<Msdm2ReverseTracker>(r_, d_, alive_, options);
 }
 
 Msdm2Engine::~Msdm2Engine() = default;
 
-Msdm2Score Msdm2Engine::score() const { return {tracker_->value(), tracker_->pooled_sum(), tracker_->counted()}; }
+Msdm2Score Msdm2Engine::score() const {
+  Msdm2Score out;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  out.forward = tracker_ ? tracker_->value() : nan;
+  out.backward = backward_ ? backward_->value() : nan;
+  out.pooled_sum = tracker_ ? tracker_->pooled_sum() : backward_->pooled_sum();
+  out.counted = tracker_ ? tracker_->counted() : backward_->counted();
+  out.value = value();
+  return out;
+}
+
+double Msdm2Engine::value() const {
+  switch (sides_) {
+    case Msdm2Sides::forward: return tracker_->value();
+    case Msdm2Sides::backward: return backward_->value();
+    case Msdm2Sides::symmetric: break;
+  }
+  return 0.5 * (tracker_->value() + backward_->value());  // SPEC step 4: mean of the two directions (as msdm2())
+}
+
+const std::vector<double>& Msdm2Engine::local() const {
+  if (!tracker_) throw Error("engine: the forward direction is not followed");
+  return tracker_->local();
+}
+
+const std::vector<double>& Msdm2Engine::backward_local() const {
+  if (!backward_) throw Error("engine: the backward direction is not followed");
+  return backward_->local();
+}
+
+std::size_t Msdm2Engine::samples() const {
+  return (tracker_ ? tracker_->samples() : 0) + (backward_ ? backward_->samples() : 0);
+}
+
+void Msdm2Engine::update(const SurfaceEdit& edit) {
+  if (tracker_) tracker_->update(edit);
+  if (backward_) backward_->update(edit, faces_);
+}
 
 void Msdm2Engine::replace_ring(int v, const std::vector<int>& targets, const std::vector<double>& betas) {
   const int size = int(targets.size());
@@ -135,7 +185,14 @@ void Msdm2Engine::moved(const std::vector<int>& vertices) {
     append_ring(mesh_, Mesh::VertexHandle(v), d_.points, targets_, betas_);
     replace_ring(v, targets_, betas_);
   }
-  tracker_->update(edit);
+  faces_.clear();
+  if (backward_) {
+    for (int v : edit.moved)
+      for (auto f : mesh_.vf_range(Mesh::VertexHandle(v))) faces_.push_back(f.idx());
+    std::sort(faces_.begin(), faces_.end());
+    faces_.erase(std::unique(faces_.begin(), faces_.end()), faces_.end());
+  }
+  update(edit);
 }
 
 void Msdm2Engine::before_collapse(Mesh::HalfedgeHandle h) {
@@ -150,6 +207,8 @@ void Msdm2Engine::before_collapse(Mesh::HalfedgeHandle h) {
   affected_.assign(1, v1_);
   for (int q : old_ring_)
     if (q != v1_) affected_.push_back(q);
+  faces_.clear();
+  for (auto f : mesh_.vf_range(Mesh::VertexHandle(v0_))) faces_.push_back(f.idx());
   box_may_shrink_ = d_.bbox.on_face(d_.points[v0_]);
 }
 
@@ -164,12 +223,22 @@ void Msdm2Engine::after_collapse() {
   }
   d_.adj_end[v0_] = d_.adj_begin[v0_];
   if (box_may_shrink_) d_.bbox = bounding_box(mesh_);
+  // The faces around v0: two died, the others now hold v1 (as from_mesh reads them).
+  for (int f : faces_) {
+    const Mesh::FaceHandle fh(f);
+    if (mesh_.status(fh).deleted()) {
+      alive_[f] = 0;
+      continue;
+    }
+    int k = 0;
+    for (auto v : mesh_.fv_range(fh)) d_.triangles[f][k++] = v.idx();
+  }
   edit.rewired = affected_;
   edit.rewired.push_back(v0_);
   edit.old_neighbours = old_ring_;
   edit.removed.push_back(v0_);
   v0_ = v1_ = -1;
-  tracker_->update(edit);
+  update(edit);
   compact_rings();
 }
 
@@ -201,14 +270,25 @@ Msdm2Score Msdm2Engine::score_after_collapse(Mesh::HalfedgeHandle h) {
   }
   d_.adj_end[v0_] = d_.adj_begin[v0_];
   if (box_may_shrink_) d_.bbox = bounding_box(mesh_, v0_);
+  // The faces as the collapse leaves them: v0 read as v1, the edge's two gone.
+  std::vector<std::array<int, 3>> old_triangles;
+  old_triangles.reserve(faces_.size());
+  for (int f : faces_) {
+    old_triangles.push_back(d_.triangles[f]);
+    if (f == fl.idx() || f == fr.idx()) alive_[f] = 0;
+    else
+      for (int& v : d_.triangles[f])
+        if (v == v0_) v = v1_;
+  }
 
   SurfaceEdit edit;
   edit.rewired = affected_;
   edit.rewired.push_back(v0_);
   edit.old_neighbours = old_ring_;
   edit.removed.push_back(v0_);
-  tracker_->begin_trial();
-  tracker_->update(edit);
+  if (tracker_) tracker_->begin_trial();
+  if (backward_) backward_->begin_trial();
+  update(edit);
   const Msdm2Score out = score();
 
   for (std::size_t i = 0; i < affected_.size(); ++i) {
@@ -220,7 +300,12 @@ Msdm2Score Msdm2Engine::score_after_collapse(Mesh::HalfedgeHandle h) {
   d_.adj_target.resize(pool);
   d_.adj_beta.resize(pool);
   d_.bbox = box;
-  tracker_->rollback();
+  for (std::size_t i = 0; i < faces_.size(); ++i) {
+    d_.triangles[faces_[i]] = old_triangles[i];
+    alive_[faces_[i]] = 1;
+  }
+  if (tracker_) tracker_->rollback();
+  if (backward_) backward_->rollback();
   v0_ = v1_ = -1;
   return out;
 }

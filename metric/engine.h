@@ -6,6 +6,7 @@
 
 #include "metric/mesh.h"
 #include "metric/msdm2.h"
+#include "metric/msdm2_reverse.h"
 #include "metric/msdm2_tracker.h"
 #include "metric/surface.h"
 
@@ -15,30 +16,53 @@
 
 namespace msdm {
 
-/// The score of a state: the global value, the pooled sum of local^3 and the
-/// number of vertices it is pooled over (value = cbrt(pooled_sum / counted)).
+/// Which directions of MSDM2 the engine follows (SPEC steps 3 and 4).
+enum class Msdm2Sides {
+  forward,    ///< D -> R: windows on the working mesh D (SPEC's direction, `msdm compare`'s default)
+  backward,   ///< R -> D: windows on the reference, projected on the changing D
+  symmetric,  ///< both; the value is their mean (`msdm compare --symmetric`)
+};
+
+/// The score of a state. `value` is the engine's value (forward, backward or
+/// their mean). `pooled_sum` and `counted` are the pooled sum of local^3 and
+/// the number of vertices it is pooled over of the forward direction (value =
+/// cbrt(pooled_sum / counted)), or of the backward one when the engine follows
+/// only that. `forward` and `backward` are the two directions' values (NaN for
+/// a direction not followed).
 struct Msdm2Score {
   double value = 0.0;
   double pooled_sum = 0.0;
   std::size_t counted = 0;
+  double forward = 0.0, backward = 0.0;
 };
 
 class Msdm2Engine {
  public:
-  /// MSDM2 iterating the vertices of `working` (SPEC direction D -> R).
+  /// MSDM2 of `working` against `reference` in the directions `sides`
+  /// (forward: iterating the vertices of `working`, SPEC direction D -> R).
   /// `working` must outlive the engine and be edited only through it (or with
   /// moved() / before_collapse() + after_collapse() around the edit).
   /// Throws msdm::Error as msdm2_direction().
-  Msdm2Engine(const Mesh& reference, Mesh& working, const Msdm2Options& options = {});
+  Msdm2Engine(const Mesh& reference, Mesh& working, const Msdm2Options& options = {},
+              Msdm2Sides sides = Msdm2Sides::forward);
   ~Msdm2Engine();
 
   Msdm2Score score() const;
-  double value() const { return tracker_->value(); }
-  /// Per vertex of the working mesh (OpenMesh index): mean of the per-scale
-  /// scores; 0 for deleted and isolated vertices.
-  const std::vector<double>& local() const { return tracker_->local(); }
-  std::size_t samples() const { return tracker_->samples(); }
+  double value() const;
+  Msdm2Sides sides() const { return sides_; }
+  /// Forward direction, per vertex of the working mesh (OpenMesh index): mean
+  /// of the per-scale scores; 0 for deleted and isolated vertices. Throws
+  /// Error when the engine does not follow the forward direction.
+  const std::vector<double>& local() const;
+  /// Backward direction, per vertex of the reference. Throws Error when the
+  /// engine does not follow it.
+  const std::vector<double>& backward_local() const;
+  /// Window samples of the current state, both followed directions.
+  std::size_t samples() const;
+  /// The working mesh as the metric sees it. Its `triangles` are indexed by
+  /// OpenMesh face index, deleted faces included (see face_alive()).
   const Surface& working_surface() const { return d_; }
+  const std::vector<char>& face_alive() const { return alive_; }
 
   /// Updates after the caller changed the positions of `vertices` in the
   /// working mesh.
@@ -61,13 +85,17 @@ class Msdm2Engine {
  private:
   void replace_ring(int v, const std::vector<int>& targets, const std::vector<double>& betas);
   void compact_rings();
+  void update(const SurfaceEdit& edit);
   Mesh& mesh_;
+  Msdm2Sides sides_;
   Surface r_;
   Surface d_;
-  std::unique_ptr<Msdm2Tracker> tracker_;
+  std::vector<char> alive_;  // per face of d_.triangles
+  std::unique_ptr<Msdm2Tracker> tracker_;           // forward
+  std::unique_ptr<Msdm2ReverseTracker> backward_;   // backward
   // Collapse in progress (before_collapse .. after_collapse).
   int v0_ = -1, v1_ = -1;
-  std::vector<int> affected_, old_ring_;
+  std::vector<int> affected_, old_ring_, faces_;
   bool box_may_shrink_ = false;
   std::vector<int> targets_;
   std::vector<double> betas_;

@@ -2,6 +2,7 @@
 
 #include "metric/curvature.h"
 #include "metric/parallel.h"
+#include "metric/pooled_sum.h"
 #include "metric/vertex_grid.h"
 
 #include <omp.h>
@@ -12,16 +13,6 @@
 #include <tuple>
 
 namespace msdm {
-
-namespace {
-
-/// Vertices per block of the pooled sum. The sum of local^3 is kept per
-/// block and the total is the sum of the blocks in order, so that an update
-/// re-adds only the blocks it touched and still gets, bit for bit, the total
-/// a full evaluation gets.
-constexpr int kBlock = 1024;
-
-}  // namespace
 
 struct Msdm2Tracker::Impl {
   const Surface& r;
@@ -39,8 +30,7 @@ struct Msdm2Tracker::Impl {
   std::vector<std::vector<WindowVertex>> data;        // per scale (incremental) or one reused buffer
   std::vector<std::vector<double>> scale_local;       // window score per scale and vertex (incremental)
   std::vector<std::vector<std::uint32_t>> scale_samples;
-  std::vector<double> block_sum;
-  std::vector<std::uint32_t> block_count;
+  BlockedCubeSum pooled;
   VertexGrid grid;
   std::vector<Msdm2Scratch> scratch;                  // one per thread
   std::vector<FloodScratch> curvature_scratch;
@@ -71,8 +61,8 @@ struct Msdm2Tracker::Impl {
     std::vector<std::vector<WindowVertex>> data;
     std::vector<std::vector<double>> scale_local_all;
     std::vector<std::vector<std::uint32_t>> scale_samples_all;
-    std::vector<double> block_sum, local_all;
-    std::vector<std::uint32_t> block_count;
+    BlockedCubeSum pooled_all;
+    std::vector<double> local_all;
   } journal;
 
   Impl(const Surface& reference, const Surface& degraded, const Msdm2Options& o, bool inc)
@@ -191,11 +181,8 @@ void Msdm2Tracker::full_evaluation() {
   // Step 3: local = mean of the scales; global = cubic mean over the vertices
   // that have a window (isolated vertices are left out: SPEC).
   for (int v = 0; v < nv; ++v) local_[v] = combine_scales(v);
-  const int blocks = (nv + kBlock - 1) / kBlock;
-  m.block_sum.assign(blocks, 0.0);
-  m.block_count.assign(blocks, 0);
-  for (int b = 0; b < blocks; ++b) sum_block(b);
-  sum_blocks();
+  m.pooled.set_all(local_, [&](int v) { return !d.isolated(v); });
+  m.pooled.total(pooled_sum_, counted_, value_);
   if (m.incremental) {
     std::vector<char> present(nv);
     for (int v = 0; v < nv; ++v) present[v] = !d.isolated(v);
@@ -210,33 +197,6 @@ double Msdm2Tracker::combine_scales(int v) const {
   double sum = m.scale_local[0][v];
   for (int s = 1; s < m.scales; ++s) sum += m.scale_local[s][v];
   return sum / m.scales;
-}
-
-void Msdm2Tracker::sum_block(int b) {
-  Impl& m = *impl_;
-  const int nv = int(m.d.vertex_count());
-  double sum = 0.0;
-  std::uint32_t count = 0;
-  for (int v = b * kBlock, end = std::min(nv, (b + 1) * kBlock); v < end; ++v) {
-    if (m.d.isolated(v)) continue;
-    sum += local_[v] * local_[v] * local_[v];
-    ++count;
-  }
-  m.block_sum[b] = sum;
-  m.block_count[b] = count;
-}
-
-void Msdm2Tracker::sum_blocks() {
-  const Impl& m = *impl_;
-  double sum = 0.0;
-  std::size_t count = 0;
-  for (std::size_t b = 0; b < m.block_sum.size(); ++b) {
-    sum += m.block_sum[b];
-    count += m.block_count[b];
-  }
-  pooled_sum_ = sum;
-  counted_ = count;
-  value_ = count ? std::cbrt(sum / double(count)) : 0.0;
 }
 
 void Msdm2Tracker::update(const SurfaceEdit& edit) {
@@ -258,8 +218,7 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
       j.data = m.data;
       j.scale_local_all = m.scale_local;
       j.scale_samples_all = m.scale_samples;
-      j.block_sum = m.block_sum;
-      j.block_count = m.block_count;
+      j.pooled_all = m.pooled;
       j.local_all = local_;
     }
     full_evaluation();
@@ -394,15 +353,15 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
     const double value = combine_scales(v);
     if (j.open) j.local.push_back({v, local_[v]});
     local_[v] = value;
-    blocks.push_back(v / kBlock);
+    blocks.push_back(BlockedCubeSum::block_of(v));
   }
   std::sort(blocks.begin(), blocks.end());
   blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
   for (int b : blocks) {
-    if (j.open) j.block.emplace_back(b, m.block_sum[b], m.block_count[b]);
-    sum_block(b);
+    if (j.open) j.block.emplace_back(b, m.pooled.block_sum(b), m.pooled.block_count(b));
+    m.pooled.set_block(b, local_, [&](int v) { return !d.isolated(v); });
   }
-  sum_blocks();
+  m.pooled.total(pooled_sum_, counted_, value_);
 }
 
 void Msdm2Tracker::begin_trial() {
@@ -429,8 +388,7 @@ void Msdm2Tracker::rollback() {
     m.data = std::move(j.data);
     m.scale_local = std::move(j.scale_local_all);
     m.scale_samples = std::move(j.scale_samples_all);
-    m.block_sum = std::move(j.block_sum);
-    m.block_count = std::move(j.block_count);
+    m.pooled = std::move(j.pooled_all);
     local_ = std::move(j.local_all);
     maxdim_ = m.box.maxdim();
     std::vector<char> present(m.d.vertex_count());
@@ -445,10 +403,8 @@ void Msdm2Tracker::rollback() {
       m.scale_samples[std::get<0>(*it)][std::get<1>(*it)] = std::get<3>(*it);
     }
     for (auto it = j.local.rbegin(); it != j.local.rend(); ++it) local_[it->first] = it->second;
-    for (auto it = j.block.rbegin(); it != j.block.rend(); ++it) {
-      m.block_sum[std::get<0>(*it)] = std::get<1>(*it);
-      m.block_count[std::get<0>(*it)] = std::get<2>(*it);
-    }
+    for (auto it = j.block.rbegin(); it != j.block.rend(); ++it)
+      m.pooled.restore(std::get<0>(*it), std::get<1>(*it), std::get<2>(*it));
     // The caller restores D's points before rolling back.
     for (auto it = j.grid_moved.rbegin(); it != j.grid_moved.rend(); ++it) {
       m.grid.erase(it->first);

@@ -15,20 +15,44 @@ using namespace msdm;
 namespace {
 
 /// From-scratch MSDM2 of the working mesh's current state (deleted elements
-/// are left out by Surface::from_mesh).
-Msdm2Direction scratch(const Mesh& reference, const Mesh& working, const Msdm2Options& opt) {
-  return msdm2_direction(Surface::from_mesh(reference), Surface::from_mesh(working), opt);
+/// are left out by Surface::from_mesh), in the directions the engine follows:
+/// `forward` iterates the working mesh, `backward` the reference.
+struct Scratch {
+  Msdm2Direction forward, backward;
+  double value = 0.0;
+};
+
+Scratch scratch(const Mesh& reference, const Mesh& working, const Msdm2Options& opt,
+                Msdm2Sides sides = Msdm2Sides::forward) {
+  const Surface r = Surface::from_mesh(reference), d = Surface::from_mesh(working);
+  Scratch out;
+  if (sides != Msdm2Sides::backward) out.forward = msdm2_direction(r, d, opt);
+  if (sides != Msdm2Sides::forward) out.backward = msdm2_direction(d, r, opt);
+  out.value = sides == Msdm2Sides::forward    ? out.forward.value
+              : sides == Msdm2Sides::backward ? out.backward.value
+                                              : msdm2(r, d, true, opt).value;
+  return out;
 }
 
-void check_equal(const Msdm2Engine& engine, const Msdm2Direction& full, const char* when) {
+double worst_difference(const std::vector<double>& a, const std::vector<double>& b) {
+  REQUIRE(a.size() == b.size());
+  double worst = 0.0;
+  for (std::size_t v = 0; v < a.size(); ++v) worst = std::max(worst, std::fabs(a[v] - b[v]));
+  return worst;
+}
+
+void check_equal(const Msdm2Engine& engine, const Scratch& full, const char* when) {
   INFO(when);
   CHECK(std::fabs(engine.value() - full.value) <= 1e-12);
-  CHECK(engine.samples() == full.samples);
-  REQUIRE(engine.local().size() == full.local.size());
-  double worst = 0.0;
-  for (std::size_t v = 0; v < full.local.size(); ++v)
-    worst = std::max(worst, std::fabs(engine.local()[v] - full.local[v]));
-  CHECK(worst <= 1e-12);
+  CHECK(engine.samples() == full.forward.samples + full.backward.samples);
+  if (engine.sides() != Msdm2Sides::backward) {
+    CHECK(std::fabs(engine.score().forward - full.forward.value) <= 1e-12);
+    CHECK(worst_difference(engine.local(), full.forward.local) <= 1e-12);
+  }
+  if (engine.sides() != Msdm2Sides::forward) {
+    CHECK(std::fabs(engine.score().backward - full.backward.value) <= 1e-12);
+    CHECK(worst_difference(engine.backward_local(), full.backward.local) <= 1e-12);
+  }
 }
 
 /// A random halfedge whose collapse OpenMesh allows, or an invalid handle.
@@ -64,11 +88,12 @@ std::vector<int> random_move(Mesh& mesh, std::mt19937& rng, double amplitude) {
 /// from-scratch evaluation after every batch; every 10th collapse is first
 /// asked as a what-if, which must predict the committed score and leave the
 /// state as it was.
-void random_edits(const Mesh& reference, Mesh working, int edits, int batch, double amplitude, unsigned seed) {
+void random_edits(const Mesh& reference, Mesh working, int edits, int batch, double amplitude, unsigned seed,
+                  Msdm2Sides sides = Msdm2Sides::forward) {
   Msdm2Options opt;
   opt.threads = 2;
-  Msdm2Engine engine(reference, working, opt);
-  check_equal(engine, scratch(reference, working, opt), "initial state");
+  Msdm2Engine engine(reference, working, opt, sides);
+  check_equal(engine, scratch(reference, working, opt, sides), "initial state");
   std::mt19937 rng(seed);
   int collapses = 0, moves = 0, what_ifs = 0;
   for (int e = 1; e <= edits; ++e) {
@@ -81,6 +106,7 @@ void random_edits(const Mesh& reference, Mesh working, int edits, int batch, dou
         const Msdm2Score after_trial = engine.score();
         CHECK(after_trial.value == before.value);  // untouched, bit for bit
         CHECK(after_trial.pooled_sum == before.pooled_sum);
+        if (sides != Msdm2Sides::forward) CHECK(after_trial.backward == before.backward);
         engine.collapse(h);
         CHECK(std::fabs(predicted.value - engine.value()) <= 1e-12);
         CHECK(predicted.counted == engine.score().counted);
@@ -93,9 +119,9 @@ void random_edits(const Mesh& reference, Mesh working, int edits, int batch, dou
       engine.moved(random_move(working, rng, amplitude));
       ++moves;
     }
-    if (e % batch == 0) check_equal(engine, scratch(reference, working, opt), "after a batch of edits");
+    if (e % batch == 0) check_equal(engine, scratch(reference, working, opt, sides), "after a batch of edits");
   }
-  check_equal(engine, scratch(reference, working, opt), "final state");
+  check_equal(engine, scratch(reference, working, opt, sides), "final state");
   MESSAGE("edits: " << collapses << " collapses (" << what_ifs << " what-ifs), " << moves << " moves");
   CHECK(collapses + moves >= edits * 9 / 10);
 }
@@ -152,8 +178,58 @@ TEST_CASE("engine: a collapse that shrinks the bounding box recomputes everythin
   REQUIRE(working.is_collapse_ok(h));
   const Msdm2Score predicted = engine.score_after_collapse(h);
   engine.collapse(h);
-  const Msdm2Direction full = scratch(reference, working, {});
+  const Scratch full = scratch(reference, working, {});
   check_equal(engine, full, "after the box shrank");
   CHECK(std::fabs(predicted.value - full.value) <= 1e-12);
   CHECK(full.value > 0.0);
+}
+
+TEST_CASE("engine: backward direction (reference -> working), 1,200 random edits on a generated mesh") {
+  const Mesh reference = test::make_sphere(1.0, 4);
+  random_edits(reference, test::add_noise(reference, 0.003, 5), 1200, 100, 0.004, 13, Msdm2Sides::backward);
+}
+
+TEST_CASE("engine: symmetric MSDM2, 1,000 random edits on a real mesh equal from-scratch evaluations") {
+  if (!test::require_shared("symmetric engine exactness on the cow mesh")) return;
+  const Mesh reference = load_mesh(test::shared_data("mepp2/cow.off"));
+  random_edits(reference, reference, 1000, 100, 0.002, 17, Msdm2Sides::symmetric);
+}
+
+TEST_CASE("engine: symmetric, zero self-distance and a moved vertex seen by both directions") {
+  const Mesh reference = test::make_sphere(1.0, 3);
+  Mesh working = reference;
+  Msdm2Engine engine(reference, working, {}, Msdm2Sides::symmetric);
+  CHECK(engine.score().forward <= 1e-15);
+  CHECK(engine.score().backward <= 1e-15);
+  const Mesh::VertexHandle v(10);
+  working.point(v) *= 1.02;
+  engine.moved({10});
+  CHECK(engine.score().forward > 1e-6);
+  CHECK(engine.score().backward > 1e-6);
+  CHECK(engine.value() == 0.5 * (engine.score().forward + engine.score().backward));
+  check_equal(engine, scratch(reference, working, {}, Msdm2Sides::symmetric), "moved");
+}
+
+TEST_CASE("engine: a move that grows the bounding box changes the backward search constants, exactly") {
+  const Mesh reference = test::make_sphere(1.0, 3);
+  Mesh working = reference;
+  Msdm2Engine engine(reference, working, {}, Msdm2Sides::symmetric);
+  Mesh::VertexHandle top(0);
+  for (auto v : working.vertices())
+    if (working.point(v)[0] > working.point(top)[0]) top = v;
+  working.point(top)[0] += 0.05;
+  const Msdm2Score before = engine.score();
+  engine.moved({top.idx()});
+  check_equal(engine, scratch(reference, working, {}, Msdm2Sides::symmetric), "box grown");
+  CHECK(engine.score().backward > before.backward);
+  // A what-if that shrinks the box back leaves everything as it was.
+  Mesh::HalfedgeHandle h = *working.voh_range(top).begin();
+  REQUIRE(working.is_collapse_ok(h));
+  const Msdm2Score now = engine.score();
+  const Msdm2Score predicted = engine.score_after_collapse(h);
+  CHECK(engine.score().value == now.value);
+  CHECK(engine.score().backward == now.backward);
+  engine.collapse(h);
+  check_equal(engine, scratch(reference, working, {}, Msdm2Sides::symmetric), "after the collapse");
+  CHECK(std::fabs(predicted.value - engine.value()) <= 1e-12);
 }

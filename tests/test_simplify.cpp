@@ -63,6 +63,28 @@ TEST_CASE("simplify: the budget holds, the reported score is re-measured, a larg
   }
 }
 
+TEST_CASE("simplify: a symmetric budget holds in both orders and is stricter than the one-direction budget") {
+  const Mesh reference = bumpy_sphere(3);
+  for (CollapseOrder order : {CollapseOrder::perceptual, CollapseOrder::quadric}) {
+    INFO((order == CollapseOrder::quadric ? "quadric" : "perceptual"));
+    Mesh mesh = reference;
+    SimplifyOptions opt;
+    opt.max_msdm2 = 0.15;
+    opt.order = order;
+    opt.symmetric = true;
+    const SimplifyResult res = simplify(reference, mesh, opt);
+    const Msdm2Result full = msdm2(Surface::from_mesh(reference), Surface::from_mesh(mesh), true);
+    CHECK(res.value == full.value);  // re-measured symmetric score
+    CHECK(res.value <= 0.15);
+    CHECK(std::fabs(res.tracked_value - res.value) <= 1e-12);  // the engine followed both directions
+    CHECK(res.refused_by_budget > 0);
+    CHECK(res.collapses > 0);
+    // The two directions differ, and each one is a real share of the budget.
+    CHECK(full.forward.value != full.backward.value);
+    CHECK(full.backward.value > 0.0);
+  }
+}
+
 TEST_CASE("simplify: perceptual order keeps fewer vertices than quadric order at the same budget") {
   const Mesh reference = bumpy_sphere(3);
   Mesh a = reference, b = reference;
@@ -177,6 +199,13 @@ TEST_CASE("msdm simplify: JSON contract, and compare on the written file gives t
   std::string c;
   REQUIRE(test::run_tool("compare \"" + in + "\" \"" + out + "\" --json", &c) == 0);
   CHECK(json::parse(c)["value"].get<double>() == j["value"].get<double>());
+
+  REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --max-msdm2 0.2 --symmetric --json", &o, &e) == 0);
+  const json s = json::parse(o);
+  CHECK(s["metric"] == "msdm2_symmetric");
+  CHECK(s["value"].get<double>() <= 0.2);
+  REQUIRE(test::run_tool("compare \"" + in + "\" \"" + out + "\" --symmetric --json", &c) == 0);
+  CHECK(json::parse(c)["value"].get<double>() == s["value"].get<double>());
 
   REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --target-ratio 0.5 --order quadric --json", &o) == 0);
   CHECK(json::parse(o)["vertices"]["output"] == 321);

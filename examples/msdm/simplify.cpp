@@ -41,16 +41,13 @@ int run(const SimplifyCli& o) {
   if (o.max_msdm >= 0)
     throw Error("simplify --max-msdm: MSDM budgets need the MSDM (projection mode) side of the incremental engine, "
                 "which is not implemented yet; use --max-msdm2");
-  if (o.symmetric && (o.max_msdm2 >= 0 || o.max_mos >= 0))
-    throw Error("simplify --symmetric with a budget: the incremental engine does not yet follow the reference -> "
-                "simplified direction; use the default direction, or --symmetric with --target-vertices/--target-ratio "
-                "(the symmetric score is then reported)");
   if (o.target_ratio >= 0 && !(o.target_ratio > 0 && o.target_ratio <= 1))
     throw UsageError("--target-ratio takes a number in (0, 1]");
   ensure_not_input(o.output, {o.input});
 
   SimplifyOptions opt;
   opt.order = o.order == "quadric" ? CollapseOrder::quadric : CollapseOrder::perceptual;
+  opt.symmetric = o.symmetric;
   opt.metric.threads = o.threads;
   double budget = -1;
   std::string metric = "msdm2";
@@ -79,22 +76,21 @@ int run(const SimplifyCli& o) {
   if (terminal)
     opt.progress = [&](std::size_t vertices, double value) {
       if (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(1)) return;
-      std::cerr << fmt::format("\rsimplify: {} vertices, MSDM2 {:.4f}   ", vertices, value) << std::flush;
+      std::cerr << fmt::format("\rsimplify: {} vertices, {} {:.4f}   ", vertices,
+                               o.symmetric ? "symmetric MSDM2" : "MSDM2", value)
+                << std::flush;
     };
 
   Mesh mesh = reference;
   const SimplifyResult res = simplify(reference, mesh, opt);
   if (terminal && std::chrono::steady_clock::now() - t0 >= std::chrono::seconds(1)) std::cerr << "\n";
-  double value = res.value;
-  if (o.symmetric) {
-    metric = "msdm2_symmetric";
-    value = msdm2(Surface::from_mesh(reference), Surface::from_mesh(mesh), true, opt.metric).value;
-  }
+  const double value = res.value;
+  if (o.symmetric) metric = "msdm2_symmetric";
   if (budget > 0 && res.collapses == 0 && res.value > budget)
-    throw Error(fmt::format("simplify: {} scores MSDM2 {:.6g} against itself, over the budget {:g}, so nothing "
+    throw Error(fmt::format("simplify: {} scores {} {:.6g} against itself, over the budget {:g}, so nothing "
                             "can be removed within it (projection ties between coincident vertices; see README); "
                             "no output written",
-                            o.input, res.value, budget));
+                            o.input, metric, res.value, budget));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   save_mesh(o.output, mesh);
 
@@ -141,7 +137,8 @@ std::function<int()> add_simplify(CLI::App& app) {
   c->add_option("--target-ratio", o->target_ratio, "stop at this fraction of the input's vertices");
   c->add_option("--order", o->order, "collapse order: perceptual (default) or quadric")
       ->check(CLI::IsMember({"perceptual", "quadric"}));
-  c->add_flag("--symmetric", o->symmetric, "report the symmetric MSDM2 (with --target-*)");
+  c->add_flag("--symmetric", o->symmetric,
+              "budget, order and report by the symmetric MSDM2 (mean of both directions)");
   c->add_option("--calibration", o->calibration, "calibration file (msdm calibrate) for --max-mos");
   c->add_option("--threads", o->threads, "threads (default: all cores)")->check(CLI::Range(0, 1024));
   c->add_flag("--json", o->json, "print one JSON object");
