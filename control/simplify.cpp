@@ -35,9 +35,13 @@ class Simplifier {
   Simplifier(const Mesh& reference, Mesh& mesh, const SimplifyOptions& opt)
       : mesh_(mesh), opt_(opt), box_(bounding_box(mesh)) {
     // Quadric order to a vertex count needs no metric until the end.
-    if (opt.order == CollapseOrder::perceptual || opt.max_msdm2 > 0.0)
-      engine_ = std::make_unique<Msdm2Engine>(reference, mesh, opt.metric,
-                                              opt.symmetric ? Msdm2Sides::symmetric : Msdm2Sides::forward);
+    if (opt.order == CollapseOrder::perceptual || budget() > 0.0) {
+      if (opt.metric == EngineMetric::msdm)
+        engine_ = std::make_unique<Msdm2Engine>(reference, mesh, opt.msdm);
+      else
+        engine_ = std::make_unique<Msdm2Engine>(reference, mesh, opt.msdm2,
+                                                opt.symmetric ? Msdm2Sides::symmetric : Msdm2Sides::forward);
+    }
     version_.assign(mesh.n_vertices(), 0);
     {
       quadric_.assign(mesh.n_vertices(), Quadric());
@@ -74,12 +78,12 @@ class Simplifier {
         push(c.vertex);
         continue;
       }
-      if (opt_.max_msdm2 > 0.0) {
+      if (budget() > 0.0) {
         // The candidate's cost may be stale (edits nearby since): the budget is
         // checked on the current state, exactly.
         // The budget less 1e-12 relative: the final score is re-measured on the
         // rebuilt mesh, whose triangles may start at another corner (rounding).
-        if (engine_->score_after_collapse(h).value > opt_.max_msdm2 * (1.0 - 1e-12)) {
+        if (engine_->score_after_collapse(h).value > budget() * (1.0 - 1e-12)) {
           ++res.refused_by_budget;
           continue;  // re-queued when a neighbour changes
         }
@@ -110,6 +114,7 @@ class Simplifier {
   }
 
  private:
+  double budget() const { return opt_.metric == EngineMetric::msdm ? opt_.max_msdm : opt_.max_msdm2; }
   std::size_t live_vertices() const {
     std::size_t n = 0;
     for (auto v : mesh_.vertices()) n += !mesh_.status(v).deleted();
@@ -180,7 +185,9 @@ class Simplifier {
       if (!engine_) return;
       const Msdm2Score after = engine_->score_after_collapse(Mesh::HalfedgeHandle(best_h));
       const Msdm2Score now = engine_->score();
-      best = opt_.symmetric ? after.value - now.value : after.pooled_sum - now.pooled_sum;
+      // One MSDM2 direction: its pooled sum; symmetric MSDM2 or MSDM: the value.
+      const bool one_sum = opt_.metric == EngineMetric::msdm2 && !opt_.symmetric;
+      best = one_sum ? after.pooled_sum - now.pooled_sum : after.value - now.value;
     }
     heap_.push({best, v, best_h, version_[v]});
   }
@@ -223,13 +230,46 @@ Mesh rebuilt(const Mesh& mesh) {
 }  // namespace
 
 SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions& options) {
+  if (options.metric == EngineMetric::msdm && (options.max_msdm2 > 0.0 || options.symmetric))
+    throw Error("simplify: an MSDM2 budget or the symmetric MSDM2 with metric MSDM");
+  if (options.metric == EngineMetric::msdm2 && options.max_msdm > 0.0)
+    throw Error("simplify: an MSDM budget with metric MSDM2");
+  const Surface r = Surface::from_mesh(reference);
+  auto measure = [&](const Mesh& m) {
+    const Surface d = Surface::from_mesh(m);
+    if (options.metric == EngineMetric::msdm) {
+      MsdmOptions o = options.msdm;
+      o.project = true;
+      return msdm(r, d, o).value;
+    }
+    return msdm2(r, d, options.symmetric, options.msdm2).value;
+  };
+  const double budget = options.metric == EngineMetric::msdm ? options.max_msdm : options.max_msdm2;
+  // The engine's state has OpenMesh's halfedge order of the working mesh; the
+  // rebuilt mesh (and the written file) has the order of a fresh build. Both
+  // metrics sum in flood order (rounding), and MSDM breaks exact
+  // nearest-neighbour ties by it (eq. 11, SPEC): on meshes with exact ties
+  // (symmetric synthetic ones) the re-measured value can then differ from the
+  // tracked one. When it exceeds the budget, the run is repeated from the
+  // same start with the budget lowered by twice the excess (at most 4 runs).
+  const Mesh start = budget > 0.0 ? mesh : Mesh();
+  SimplifyOptions attempt = options;
   SimplifyResult res;
-  {
-    Simplifier s(reference, mesh, options);
-    res = s.run();
+  for (int run = 1;; ++run) {
+    {
+      Simplifier s(reference, mesh, attempt);
+      res = s.run();
+    }
+    mesh = rebuilt(mesh);
+    res.value = measure(mesh);
+    res.runs = run;
+    if (!(budget > 0.0) || res.value <= budget || run == 4) break;
+    const double lowered = (options.metric == EngineMetric::msdm ? attempt.max_msdm : attempt.max_msdm2) -
+                           2.0 * (res.value - budget);
+    if (!(lowered > 0.0)) break;
+    (options.metric == EngineMetric::msdm ? attempt.max_msdm : attempt.max_msdm2) = lowered;
+    mesh = start;
   }
-  mesh = rebuilt(mesh);
-  res.value = msdm2(Surface::from_mesh(reference), Surface::from_mesh(mesh), options.symmetric, options.metric).value;
   return res;
 }
 

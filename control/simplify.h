@@ -5,7 +5,9 @@
 // scratch.
 #pragma once
 
+#include "metric/engine.h"
 #include "metric/mesh.h"
+#include "metric/msdm.h"
 #include "metric/msdm2.h"
 
 #include <cstddef>
@@ -22,15 +24,22 @@ enum class CollapseOrder {
 
 struct SimplifyOptions {
   CollapseOrder order = CollapseOrder::perceptual;
+  /// The metric of the budget, of the perceptual order and of the reported
+  /// value: MSDM2 (default), or MSDM in projection mode (windows per input
+  /// vertex, centred on the simplified mesh at its closest point; SPEC).
+  EngineMetric metric = EngineMetric::msdm2;
   /// Largest MSDM2 allowed (direction simplified -> input, SPEC; the mean of
-  /// both directions with `symmetric`); <= 0: no budget.
+  /// both directions with `symmetric`); <= 0: no budget. Needs metric msdm2.
   double max_msdm2 = 0.0;
+  /// Largest MSDM allowed; <= 0: no budget. Needs metric msdm.
+  double max_msdm = 0.0;
+  MsdmOptions msdm;  ///< MSDM's options (projection mode is implied)
   /// The budget, the perceptual order and the reported value are of the
-  /// symmetric MSDM2 (SPEC step 4) instead of the one direction.
+  /// symmetric MSDM2 (SPEC step 4) instead of the one direction (MSDM2 only).
   bool symmetric = false;
   /// Stop at this many vertices (0: as few as the budget allows).
   std::size_t target_vertices = 0;
-  Msdm2Options metric;
+  Msdm2Options msdm2;  ///< MSDM2's options
   /// Called now and then with (vertices left, current score).
   std::function<void(std::size_t, double)> progress;
 };
@@ -41,7 +50,10 @@ struct SimplifyResult {
   std::size_t collapses = 0;
   std::size_t refused_by_budget = 0;  ///< candidates popped and refused because they would exceed the budget
   double tracked_value = 0.0;         ///< the engine's score at the end (-1 when no engine ran)
-  double value = 0.0;                 ///< MSDM2 of the result re-measured from scratch (symmetric with `symmetric`)
+  double value = 0.0;                 ///< the metric of the result re-measured from scratch (symmetric with `symmetric`)
+  /// Simplification runs made: 1, or more when the re-measured score of a run
+  /// exceeded the budget (see simplify()).
+  int runs = 1;
 };
 
 /// Simplifies `mesh` (which starts as a copy of `reference`, or any earlier
@@ -50,7 +62,15 @@ struct SimplifyResult {
 /// face keeps a positive dot product with its normal before), moves no
 /// boundary vertex and no vertex that spans the bounding box (so maxdim, the
 /// metric's unit, stays that of the input). With a budget, no collapse that
-/// would take MSDM2 over it is made. At the end the mesh is rebuilt from its
+/// would take the tracked score over it is made. The result is re-measured on
+/// the mesh rebuilt from its live elements; the tracked and re-measured
+/// scores differ in rounding (MSDM2) and, for MSDM, also where exact
+/// nearest-neighbour ties of eq. 11 fall to the halfedge order, which the
+/// rebuild changes: a run whose re-measured score exceeds the budget is
+/// repeated with the budget lowered by twice the excess, up to 4 runs; the
+/// caller checks `value` against the budget. Throws msdm::Error as msdm2() or
+/// msdm(), and when the options mix the metrics (a budget of the other
+/// metric, `symmetric` with MSDM). At the end the mesh is rebuilt from its
 /// live vertices and faces, in their order.
 /// Throws msdm::Error as msdm2().
 SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions& options);

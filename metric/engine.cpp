@@ -64,21 +64,35 @@ void collapsed_ring(const Mesh& mesh, int p, int v0, int v1, Mesh::FaceHandle fl
 
 }  // namespace
 
+namespace {
+
+/// Triangles by OpenMesh face index (from_mesh leaves deleted faces out), so
+/// that a collapse rewrites them in place; the order of the live ones, and so
+/// SPEC's tie rule, is that of from_mesh.
+void index_faces(const Mesh& mesh, Surface& d, std::vector<char>& alive) {
+  d.triangles.assign(mesh.n_faces(), {0, 0, 0});
+  alive.assign(mesh.n_faces(), 0);
+  for (auto f : mesh.faces()) {
+    if (mesh.status(f).deleted()) continue;
+    int k = 0;
+    for (auto v : mesh.fv_range(f)) d.triangles[f.idx()][k++] = v.idx();
+    alive[f.idx()] = 1;
+  }
+}
+
+}  // namespace
+
 Msdm2Engine::Msdm2Engine(const Mesh& reference, Mesh& working, const Msdm2Options& options, Msdm2Sides sides)
     : mesh_(working), sides_(sides), r_(Surface::from_mesh(reference)), d_(Surface::from_mesh(working)) {
-  // Triangles by OpenMesh face index (from_mesh leaves deleted faces out), so
-  // that a collapse rewrites them in place; the order of the live ones, and so
-  // SPEC's tie rule, is that of from_mesh.
-  d_.triangles.assign(working.n_faces(), {0, 0, 0});
-  alive_.assign(working.n_faces(), 0);
-  for (auto f : working.faces()) {
-    if (working.status(f).deleted()) continue;
-    int k = 0;
-    for (auto v : working.fv_range(f)) d_.triangles[f.idx()][k++] = v.idx();
-    alive_[f.idx()] = 1;
-  }
+  index_faces(working, d_, alive_);
   if (sides != Msdm2Sides::backward) tracker_ = std::make_unique<Msdm2Tracker>(r_, d_, options, true);
   if (sides != Msdm2Sides::forward) backward_ = std::make_unique<Msdm2ReverseTracker>(r_, d_, alive_, options);
+}
+
+Msdm2Engine::Msdm2Engine(const Mesh& reference, Mesh& working, const MsdmOptions& options)
+    : mesh_(working), sides_(Msdm2Sides::forward), r_(Surface::from_mesh(reference)), d_(Surface::from_mesh(working)) {
+  index_faces(working, d_, alive_);
+  msdm_ = std::make_unique<MsdmTracker>(r_, d_, alive_, options);
 }
 
 Msdm2Engine::~Msdm2Engine() = default;
@@ -86,6 +100,14 @@ Msdm2Engine::~Msdm2Engine() = default;
 Msdm2Score Msdm2Engine::score() const {
   Msdm2Score out;
   const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (msdm_) {
+    const MsdmResult& r = msdm_->result();
+    out.value = r.value;
+    out.counted = r.windows;
+    out.pooled_sum = r.value * r.value * r.value * double(r.windows);
+    out.forward = out.backward = nan;
+    return out;
+  }
   out.forward = tracker_ ? tracker_->value() : nan;
   out.backward = backward_ ? backward_->value() : nan;
   out.pooled_sum = tracker_ ? tracker_->pooled_sum() : backward_->pooled_sum();
@@ -95,6 +117,7 @@ Msdm2Score Msdm2Engine::score() const {
 }
 
 double Msdm2Engine::value() const {
+  if (msdm_) return msdm_->value();
   switch (sides_) {
     case Msdm2Sides::forward: return tracker_->value();
     case Msdm2Sides::backward: return backward_->value();
@@ -108,18 +131,25 @@ const std::vector<double>& Msdm2Engine::local() const {
   return tracker_->local();
 }
 
+const MsdmResult& Msdm2Engine::msdm_result() const {
+  if (!msdm_) throw Error("engine: follows MSDM2, not MSDM");
+  return msdm_->result();
+}
+
 const std::vector<double>& Msdm2Engine::backward_local() const {
   if (!backward_) throw Error("engine: the backward direction is not followed");
   return backward_->local();
 }
 
 std::size_t Msdm2Engine::samples() const {
+  if (msdm_) return msdm_->result().samples;
   return (tracker_ ? tracker_->samples() : 0) + (backward_ ? backward_->samples() : 0);
 }
 
 void Msdm2Engine::update(const SurfaceEdit& edit) {
   if (tracker_) tracker_->update(edit);
   if (backward_) backward_->update(edit, faces_);
+  if (msdm_) msdm_->update(edit, faces_);
 }
 
 void Msdm2Engine::replace_ring(int v, const std::vector<int>& targets, const std::vector<double>& betas) {
@@ -186,7 +216,7 @@ void Msdm2Engine::moved(const std::vector<int>& vertices) {
     replace_ring(v, targets_, betas_);
   }
   faces_.clear();
-  if (backward_) {
+  if (needs_faces()) {
     for (int v : edit.moved)
       for (auto f : mesh_.vf_range(Mesh::VertexHandle(v))) faces_.push_back(f.idx());
     std::sort(faces_.begin(), faces_.end());
@@ -288,6 +318,7 @@ Msdm2Score Msdm2Engine::score_after_collapse(Mesh::HalfedgeHandle h) {
   edit.removed.push_back(v0_);
   if (tracker_) tracker_->begin_trial();
   if (backward_) backward_->begin_trial();
+  if (msdm_) msdm_->begin_trial();
   update(edit);
   const Msdm2Score out = score();
 
@@ -306,6 +337,7 @@ Msdm2Score Msdm2Engine::score_after_collapse(Mesh::HalfedgeHandle h) {
   }
   if (tracker_) tracker_->rollback();
   if (backward_) backward_->rollback();
+  if (msdm_) msdm_->rollback();
   v0_ = v1_ = -1;
   return out;
 }

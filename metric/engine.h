@@ -5,9 +5,11 @@
 #pragma once
 
 #include "metric/mesh.h"
+#include "metric/msdm.h"
 #include "metric/msdm2.h"
 #include "metric/msdm2_reverse.h"
 #include "metric/msdm2_tracker.h"
+#include "metric/msdm_tracker.h"
 #include "metric/surface.h"
 
 #include <cstddef>
@@ -16,6 +18,12 @@
 
 namespace msdm {
 
+/// The metric an engine follows.
+enum class EngineMetric {
+  msdm2,  ///< MSDM2 (2011), any connectivity, in the directions of Msdm2Sides
+  msdm,   ///< MSDM (2006) in projection mode: windows per reference vertex, centred on D at its closest point
+};
+
 /// Which directions of MSDM2 the engine follows (SPEC steps 3 and 4).
 enum class Msdm2Sides {
   forward,    ///< D -> R: windows on the working mesh D (SPEC's direction, `msdm compare`'s default)
@@ -23,12 +31,14 @@ enum class Msdm2Sides {
   symmetric,  ///< both; the value is their mean (`msdm compare --symmetric`)
 };
 
-/// The score of a state. `value` is the engine's value (forward, backward or
-/// their mean). `pooled_sum` and `counted` are the pooled sum of local^3 and
-/// the number of vertices it is pooled over of the forward direction (value =
-/// cbrt(pooled_sum / counted)), or of the backward one when the engine follows
-/// only that. `forward` and `backward` are the two directions' values (NaN for
-/// a direction not followed).
+/// The score of a state. `value` is the engine's value (MSDM2: forward,
+/// backward or their mean; MSDM). For MSDM2, `pooled_sum` and `counted` are
+/// the pooled sum of local^3 and the number of vertices it is pooled over of
+/// the forward direction (value = cbrt(pooled_sum / counted)), or of the
+/// backward one when the engine follows only that; `forward` and `backward`
+/// are the two directions' values (NaN for a direction not followed). For
+/// MSDM, pooled_sum is value^3 times counted, the windows (eq. 15), and the
+/// two directions are NaN.
 struct Msdm2Score {
   double value = 0.0;
   double pooled_sum = 0.0;
@@ -45,11 +55,19 @@ class Msdm2Engine {
   /// Throws msdm::Error as msdm2_direction().
   Msdm2Engine(const Mesh& reference, Mesh& working, const Msdm2Options& options = {},
               Msdm2Sides sides = Msdm2Sides::forward);
+  /// MSDM of `working` against `reference` in projection mode (whatever
+  /// options.project says), through the same edits. Throws msdm::Error as
+  /// msdm().
+  Msdm2Engine(const Mesh& reference, Mesh& working, const MsdmOptions& options);
   ~Msdm2Engine();
 
   Msdm2Score score() const;
   double value() const;
+  EngineMetric metric() const { return msdm_ ? EngineMetric::msdm : EngineMetric::msdm2; }
   Msdm2Sides sides() const { return sides_; }
+  /// The MSDM state (moments, local values per reference vertex). Throws
+  /// Error when the engine follows MSDM2.
+  const MsdmResult& msdm_result() const;
   /// Forward direction, per vertex of the working mesh (OpenMesh index): mean
   /// of the per-scale scores; 0 for deleted and isolated vertices. Throws
   /// Error when the engine does not follow the forward direction.
@@ -86,6 +104,7 @@ class Msdm2Engine {
   void replace_ring(int v, const std::vector<int>& targets, const std::vector<double>& betas);
   void compact_rings();
   void update(const SurfaceEdit& edit);
+  bool needs_faces() const { return backward_ || msdm_; }
   Mesh& mesh_;
   Msdm2Sides sides_;
   Surface r_;
@@ -93,6 +112,7 @@ class Msdm2Engine {
   std::vector<char> alive_;  // per face of d_.triangles
   std::unique_ptr<Msdm2Tracker> tracker_;           // forward
   std::unique_ptr<Msdm2ReverseTracker> backward_;   // backward
+  std::unique_ptr<MsdmTracker> msdm_;               // MSDM instead of MSDM2
   // Collapse in progress (before_collapse .. after_collapse).
   int v0_ = -1, v1_ = -1;
   std::vector<int> affected_, old_ring_, faces_;

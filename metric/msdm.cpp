@@ -2,6 +2,7 @@
 
 #include "metric/curvature.h"
 #include "metric/parallel.h"
+#include "metric/pooled_sum.h"
 #include "metric/structure_terms.h"
 
 #include <algorithm>
@@ -351,15 +352,21 @@ void nearest_indices(const std::vector<Vec3>& points, const std::vector<Vec3>& q
 
 }  // namespace detail
 
-namespace {
-
-struct MsdmScratch {
+struct detail::MsdmScratch::Impl {
   VisitedSet visited;
   std::vector<int> queue;
   Window x, y;
   detail::WindowNearest nearest;
   std::vector<std::size_t> near_x, near_y;  ///< per point of x, its nearest in y; and the other way
 };
+
+detail::MsdmScratch::MsdmScratch() : impl(std::make_unique<Impl>()) {}
+detail::MsdmScratch::~MsdmScratch() = default;
+detail::MsdmScratch::MsdmScratch(MsdmScratch&&) noexcept = default;
+
+namespace {
+
+using MsdmScratch = detail::MsdmScratch::Impl;
 
 /// Larger root t in [0, 1] of |p + t e - o| = r for p inside and p + e outside.
 inline double crossing(const Vec3& o, double r, const Vec3& p, const Vec3& e) {
@@ -460,6 +467,59 @@ bool same_connectivity(const Surface& a, const Surface& b) {
   return a.vertex_count() == b.vertex_count() && a.triangles == b.triangles;
 }
 
+detail::MsdmTerms detail::msdm_terms(const Surface& x, const std::vector<double>& kx, const Surface& y,
+                                     const std::vector<double>& ky, int v, const SurfacePoint* projection, double rw,
+                                     double sigma, MsdmScratch& scratch) {
+  MsdmScratch::Impl& sc = *scratch.impl;
+  build_window(x, kx, x.points[v], kx[v], v, nullptr, rw, sigma, sc, sc.x);
+  if (projection) {
+    const auto& t = y.triangles[projection->face];
+    const Vec3& c = projection->point;
+    // Curvature at the centre: barycentric in its triangle.
+    const Vec3 n = (y.points[t[1]] - y.points[t[0]]).cross(y.points[t[2]] - y.points[t[0]]);
+    double b[3];
+    for (int i = 0; i < 3; ++i)
+      b[i] = std::max(0.0, (y.points[t[(i + 1) % 3]] - c).cross(y.points[t[(i + 2) % 3]] - c).dot(n));
+    const double bs = b[0] + b[1] + b[2];
+    const double cc = bs > 0 ? (b[0] * ky[t[0]] + b[1] * ky[t[1]] + b[2] * ky[t[2]]) / bs
+                             : (ky[t[0]] + ky[t[1]] + ky[t[2]]) / 3.0;
+    // A closest point that is a vertex of Y: that vertex's own window, so
+    // that a mesh compared with itself in projection mode gives 0.
+    int at_vertex = -1;
+    for (int q : t)
+      if (y.points[q] == c) at_vertex = q;
+    if (at_vertex >= 0)
+      build_window(y, ky, c, ky[at_vertex], at_vertex, nullptr, rw, sigma, sc, sc.y);
+    else
+      build_window(y, ky, c, cc, -1, &t, rw, sigma, sc, sc.y);
+  } else {
+    build_window(y, ky, y.points[v], ky[v], v, nullptr, rw, sigma, sc, sc.y);
+  }
+  const Moments mx = moments(sc.x), my = moments(sc.y);
+  WindowStats st;
+  st.mu_x = mx.mu;
+  st.mu_y = my.mu;
+  st.sigma_x = mx.sigma;
+  st.sigma_y = my.sigma;
+  // eq. 12: the mean of the two nearest-neighbour covariances.
+  sc.nearest.build(sc.x.p, sc.y.p);
+  sc.nearest.nearest(0, sc.near_x);
+  sc.nearest.nearest(1, sc.near_y);
+  st.sigma_xy =
+      0.5 * (cross_covariance(sc.x, mx, sc.y, my, sc.near_x) + cross_covariance(sc.y, my, sc.x, mx, sc.near_y));
+  const StructureTerms t = structure_terms(st);
+  MsdmTerms out;
+  out.L3 = t.L * t.L * t.L;
+  out.C3 = t.C * t.C * t.C;
+  out.S3 = t.S * t.S * t.S;
+  out.samples = sc.x.p.size() + sc.y.p.size();
+  return out;
+}
+
+double detail::lmsdm(const MsdmTerms& t, const MsdmWeights& w) {
+  return std::cbrt(w.alpha * t.L3 + w.beta * t.C3 + w.gamma * t.S3);  // eq. 14, a = 3
+}
+
 MsdmResult msdm(const Surface& x, const Surface& y, const MsdmOptions& opt) {
   if (!opt.project && !same_connectivity(x, y))
     throw Error("MSDM needs two meshes of the same connectivity (" + std::to_string(x.vertex_count()) +
@@ -487,65 +547,28 @@ MsdmResult msdm(const Surface& x, const Surface& y, const MsdmOptions& opt) {
   std::size_t samples = 0;
 #pragma omp parallel num_threads(threads) reduction(+ : samples)
   {
-    MsdmScratch sc;
+    detail::MsdmScratch sc;
 #pragma omp for schedule(dynamic, 128)
     for (int v = 0; v < nv; ++v) {
-      if (x.isolated(v)) continue;
-      build_window(x, kx, x.points[v], kx[v], v, nullptr, rw, sigma, sc, sc.x);
-      if (opt.project) {
-        const auto& t = y.triangles[proj[v].face];
-        const Vec3& c = proj[v].point;
-        // Curvature at the centre: barycentric in its triangle.
-        const Vec3 n = (y.points[t[1]] - y.points[t[0]]).cross(y.points[t[2]] - y.points[t[0]]);
-        double b[3];
-        for (int i = 0; i < 3; ++i)
-          b[i] = std::max(0.0, (y.points[t[(i + 1) % 3]] - c).cross(y.points[t[(i + 2) % 3]] - c).dot(n));
-        const double bs = b[0] + b[1] + b[2];
-        const double cc = bs > 0 ? (b[0] * ky[t[0]] + b[1] * ky[t[1]] + b[2] * ky[t[2]]) / bs
-                                 : (ky[t[0]] + ky[t[1]] + ky[t[2]]) / 3.0;
-        // A closest point that is a vertex of Y: that vertex's own window, so
-        // that a mesh compared with itself in projection mode gives 0.
-        int at_vertex = -1;
-        for (int q : t)
-          if (y.points[q] == c) at_vertex = q;
-        if (at_vertex >= 0)
-          build_window(y, ky, c, ky[at_vertex], at_vertex, nullptr, rw, sigma, sc, sc.y);
-        else
-          build_window(y, ky, c, cc, -1, &t, rw, sigma, sc, sc.y);
-      } else if (y.isolated(v)) {
-        continue;
-      } else {
-        build_window(y, ky, y.points[v], ky[v], v, nullptr, rw, sigma, sc, sc.y);
-      }
-      const Moments mx = moments(sc.x), my = moments(sc.y);
-      WindowStats st;
-      st.mu_x = mx.mu;
-      st.mu_y = my.mu;
-      st.sigma_x = mx.sigma;
-      st.sigma_y = my.sigma;
-      // eq. 12: the mean of the two nearest-neighbour covariances.
-      sc.nearest.build(sc.x.p, sc.y.p);
-      sc.nearest.nearest(0, sc.near_x);
-      sc.nearest.nearest(1, sc.near_y);
-      st.sigma_xy =
-          0.5 * (cross_covariance(sc.x, mx, sc.y, my, sc.near_x) + cross_covariance(sc.y, my, sc.x, mx, sc.near_y));
-      const StructureTerms t = structure_terms(st);
-      L3[v] = t.L * t.L * t.L;
-      C3[v] = t.C * t.C * t.C;
-      S3[v] = t.S * t.S * t.S;
-      // eq. 14, a = 3
-      res.local[v] = std::cbrt(opt.weights.alpha * L3[v] + opt.weights.beta * C3[v] + opt.weights.gamma * S3[v]);
-      samples += sc.x.p.size() + sc.y.p.size();
+      if (x.isolated(v) || (!opt.project && y.isolated(v))) continue;
+      const detail::MsdmTerms t = detail::msdm_terms(x, kx, y, ky, v, opt.project ? &proj[v] : nullptr, rw, sigma, sc);
+      L3[v] = t.L3;
+      C3[v] = t.C3;
+      S3[v] = t.S3;
+      res.local[v] = detail::lmsdm(t, opt.weights);
+      samples += t.samples;
     }
   }
+  // eq. 15's means, summed per block as the incremental engine sums them.
+  auto counted = [&](int v) { return !x.isolated(v) && (opt.project || !y.isolated(v)); };
+  BlockedSum sum;
   std::size_t windows = 0;
-  for (int v = 0; v < nv; ++v) {
-    if (x.isolated(v) || (!opt.project && y.isolated(v))) continue;
-    res.moment_L += L3[v];
-    res.moment_C += C3[v];
-    res.moment_S += S3[v];
-    ++windows;
-  }
+  sum.set_all(nv, counted, [&](int v) { return L3[v]; });
+  sum.total(res.moment_L, windows);
+  sum.set_all(nv, counted, [&](int v) { return C3[v]; });
+  sum.total(res.moment_C, windows);
+  sum.set_all(nv, counted, [&](int v) { return S3[v]; });
+  sum.total(res.moment_S, windows);
   if (windows) {
     res.moment_L /= windows;
     res.moment_C /= windows;

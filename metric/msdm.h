@@ -7,6 +7,7 @@
 #include "metric/surface.h"
 
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 namespace msdm {
@@ -63,6 +64,38 @@ namespace detail {
 /// that the tests can compare it with a plain scan.
 void nearest_indices(const std::vector<Vec3>& points, const std::vector<Vec3>& queries,
                      std::vector<std::size_t>& out);
+}  // namespace detail
+
+namespace detail {
+
+/// One window pair of MSDM (eqs. 9-14): the cubed comparison terms and the
+/// number of points of both windows.
+struct MsdmTerms {
+  double L3 = 0.0, C3 = 0.0, S3 = 0.0;
+  std::size_t samples = 0;
+};
+
+/// Per-thread buffers of msdm_terms (no allocation once warm).
+class MsdmScratch {
+ public:
+  MsdmScratch();
+  ~MsdmScratch();
+  MsdmScratch(MsdmScratch&&) noexcept;
+  struct Impl;
+  std::unique_ptr<Impl> impl;
+};
+
+/// The terms of reference vertex v: x's window around v (curvature kx, radius
+/// rw, Gaussian sigma or 0 for plain means) against y's window around y's
+/// vertex v (`projection` null: same connectivity) or around `projection`, the
+/// closest point of y to v (projection mode). What msdm() computes per
+/// vertex; the incremental engine calls it for the windows an edit reaches.
+MsdmTerms msdm_terms(const Surface& x, const std::vector<double>& kx, const Surface& y, const std::vector<double>& ky,
+                     int v, const SurfacePoint* projection, double rw, double sigma, MsdmScratch& scratch);
+
+/// LMSDM of eq. 14 (a = 3) from the terms.
+double lmsdm(const MsdmTerms& terms, const MsdmWeights& weights);
+
 }  // namespace detail
 
 /// Inverse of psychometric() in x (b != 0), for budgets given as scores.

@@ -30,7 +30,7 @@ struct Msdm2ReverseTracker::Impl {
   std::vector<std::vector<WindowVertex>> data;       // per scale, per vertex of R
   std::vector<std::vector<double>> scale_local;
   std::vector<std::vector<std::uint32_t>> scale_samples;
-  BlockedCubeSum pooled;
+  BlockedSum pooled;
   VertexGrid r_grid;  // R's vertices (fixed): which windows read a vertex
   VertexGrid d_grid;  // D's vertices: which curvature regions an edit reaches
   std::vector<Msdm2Scratch> scratch;
@@ -60,7 +60,7 @@ struct Msdm2ReverseTracker::Impl {
     std::vector<std::vector<WindowVertex>> data_all;
     std::vector<std::vector<double>> scale_local_all;
     std::vector<std::vector<std::uint32_t>> scale_samples_all;
-    BlockedCubeSum pooled_all;
+    BlockedSum pooled_all;
     std::vector<double> local_all;
   } journal;
 
@@ -314,7 +314,7 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
     m.r_stamp[v] = m.r_id;
     if (j.open) j.local.push_back({v, local_[v]});
     local_[v] = combine_scales(v);
-    blocks.push_back(BlockedCubeSum::block_of(v));
+    blocks.push_back(BlockedSum::block_of(v));
   }
   std::sort(blocks.begin(), blocks.end());
   blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());

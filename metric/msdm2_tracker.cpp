@@ -30,7 +30,7 @@ struct Msdm2Tracker::Impl {
   std::vector<std::vector<WindowVertex>> data;        // per scale (incremental) or one reused buffer
   std::vector<std::vector<double>> scale_local;       // window score per scale and vertex (incremental)
   std::vector<std::vector<std::uint32_t>> scale_samples;
-  BlockedCubeSum pooled;
+  BlockedSum pooled;
   VertexGrid grid;
   std::vector<Msdm2Scratch> scratch;                  // one per thread
   std::vector<FloodScratch> curvature_scratch;
@@ -61,7 +61,7 @@ struct Msdm2Tracker::Impl {
     std::vector<std::vector<WindowVertex>> data;
     std::vector<std::vector<double>> scale_local_all;
     std::vector<std::vector<std::uint32_t>> scale_samples_all;
-    BlockedCubeSum pooled_all;
+    BlockedSum pooled_all;
     std::vector<double> local_all;
   } journal;
 
@@ -353,7 +353,7 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
     const double value = combine_scales(v);
     if (j.open) j.local.push_back({v, local_[v]});
     local_[v] = value;
-    blocks.push_back(BlockedCubeSum::block_of(v));
+    blocks.push_back(BlockedSum::block_of(v));
   }
   std::sort(blocks.begin(), blocks.end());
   blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());

@@ -1,5 +1,5 @@
-// The pooled sum of an incremental tracker: sum of local^3 over the counted
-// vertices (SPEC MSDM2 step 3), kept per block of vertices so that an update
+// The pooled sums of the metrics (sum of local^3 over the counted vertices,
+// SPEC MSDM2 step 3; MSDM's moments, eq. 15), kept per block of vertices so that an update
 // re-adds only the blocks it touched and still gets, bit for bit, the total a
 // full evaluation gets (the blocks are always added in order).
 #pragma once
@@ -12,7 +12,7 @@
 
 namespace msdm {
 
-class BlockedCubeSum {
+class BlockedSum {
  public:
   static constexpr int kBlock = 1024;  ///< vertices per block
 
@@ -25,24 +25,33 @@ class BlockedCubeSum {
   int blocks() const { return int(sum_.size()); }
   static int block_of(int v) { return v / kBlock; }
 
-  /// Recomputes block b: local[v]^3 summed in vertex order over the vertices
-  /// with counted(v).
-  template <class Counted>
-  void set_block(int b, const std::vector<double>& local, Counted&& counted) {
+  /// Recomputes block b of a sum over `n` vertices: term(v) summed in vertex
+  /// order over the vertices with counted(v).
+  template <class Counted, class Term>
+  void set_block(int b, int n, Counted&& counted, Term&& term) {
     double sum = 0.0;
     std::uint32_t count = 0;
-    for (int v = b * kBlock, end = std::min(int(local.size()), (b + 1) * kBlock); v < end; ++v) {
+    for (int v = b * kBlock, end = std::min(n, (b + 1) * kBlock); v < end; ++v) {
       if (!counted(v)) continue;
-      sum += local[v] * local[v] * local[v];
+      sum += term(v);
       ++count;
     }
     sum_[b] = sum;
     count_[b] = count;
   }
+  template <class Counted, class Term>
+  void set_all(int n, Counted&& counted, Term&& term) {
+    resize(std::size_t(n));
+    for (int b = 0; b < blocks(); ++b) set_block(b, n, counted, term);
+  }
+  /// The sum of local^3 (SPEC MSDM2 step 3; MSDM eq. 15), block b or all.
+  template <class Counted>
+  void set_block(int b, const std::vector<double>& local, Counted&& counted) {
+    set_block(b, int(local.size()), counted, [&](int v) { return local[v] * local[v] * local[v]; });
+  }
   template <class Counted>
   void set_all(const std::vector<double>& local, Counted&& counted) {
-    resize(local.size());
-    for (int b = 0; b < blocks(); ++b) set_block(b, local, counted);
+    set_all(int(local.size()), counted, [&](int v) { return local[v] * local[v] * local[v]; });
   }
 
   double block_sum(int b) const { return sum_[b]; }
@@ -52,9 +61,8 @@ class BlockedCubeSum {
     count_[b] = count;
   }
 
-  /// The total over the blocks in order: pooled sum, counted vertices, and
-  /// the value cbrt(sum / count) (0 when nothing is counted).
-  void total(double& pooled, std::size_t& counted, double& value) const {
+  /// The total over the blocks in order and the number of counted vertices.
+  void total(double& pooled, std::size_t& counted) const {
     double sum = 0.0;
     std::size_t count = 0;
     for (std::size_t b = 0; b < sum_.size(); ++b) {
@@ -63,7 +71,12 @@ class BlockedCubeSum {
     }
     pooled = sum;
     counted = count;
-    value = count ? std::cbrt(sum / double(count)) : 0.0;
+  }
+  /// Same, and the cubic mean cbrt(sum / count) of a sum of cubes (0 when
+  /// nothing is counted).
+  void total(double& pooled, std::size_t& counted, double& value) const {
+    total(pooled, counted);
+    value = counted ? std::cbrt(pooled / double(counted)) : 0.0;
   }
 
  private:

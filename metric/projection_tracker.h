@@ -37,6 +37,7 @@ class ProjectionTracker {
 
   int face(int q) const { return face_[q]; }  ///< -1 when the target has no triangle
   const Vec3& point(int q) const { return point_[q]; }
+  const std::vector<Vec3>& points() const { return point_; }  ///< every query's closest point
   std::size_t size() const { return face_.size(); }
 
   /// Calls f(q) for every query whose face has target vertex u as a corner.

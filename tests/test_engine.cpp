@@ -2,12 +2,14 @@
 // edit (issue: "Exactness"), and its what-if leaves the state untouched.
 #include "metric/engine.h"
 #include "metric/mesh_io.h"
+#include "metric/msdm.h"
 #include "metric/msdm2.h"
 #include "support.h"
 
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <memory>
 #include <random>
 
 using namespace msdm;
@@ -39,6 +41,24 @@ double worst_difference(const std::vector<double>& a, const std::vector<double>&
   double worst = 0.0;
   for (std::size_t v = 0; v < a.size(); ++v) worst = std::max(worst, std::fabs(a[v] - b[v]));
   return worst;
+}
+
+/// MSDM in projection mode of the working mesh's current state, from scratch.
+MsdmResult scratch_msdm(const Mesh& reference, const Mesh& working, MsdmOptions opt) {
+  opt.project = true;
+  return msdm::msdm(Surface::from_mesh(reference), Surface::from_mesh(working), opt);
+}
+
+void check_equal_msdm(const Msdm2Engine& engine, const MsdmResult& full, const char* when) {
+  INFO(when);
+  const MsdmResult& e = engine.msdm_result();
+  CHECK(std::fabs(engine.value() - full.value) <= 1e-12);
+  CHECK(std::fabs(e.moment_L - full.moment_L) <= 1e-12);
+  CHECK(std::fabs(e.moment_C - full.moment_C) <= 1e-12);
+  CHECK(std::fabs(e.moment_S - full.moment_S) <= 1e-12);
+  CHECK(e.windows == full.windows);
+  CHECK(e.samples == full.samples);
+  CHECK(worst_difference(e.local, full.local) <= 1e-12);
 }
 
 void check_equal(const Msdm2Engine& engine, const Scratch& full, const char* when) {
@@ -89,11 +109,19 @@ std::vector<int> random_move(Mesh& mesh, std::mt19937& rng, double amplitude) {
 /// asked as a what-if, which must predict the committed score and leave the
 /// state as it was.
 void random_edits(const Mesh& reference, Mesh working, int edits, int batch, double amplitude, unsigned seed,
-                  Msdm2Sides sides = Msdm2Sides::forward) {
+                  Msdm2Sides sides = Msdm2Sides::forward, bool use_msdm = false) {
   Msdm2Options opt;
   opt.threads = 2;
-  Msdm2Engine engine(reference, working, opt, sides);
-  check_equal(engine, scratch(reference, working, opt, sides), "initial state");
+  MsdmOptions msdm_opt;
+  msdm_opt.threads = 2;
+  std::unique_ptr<Msdm2Engine> owner = use_msdm ? std::make_unique<Msdm2Engine>(reference, working, msdm_opt)
+                                                : std::make_unique<Msdm2Engine>(reference, working, opt, sides);
+  Msdm2Engine& engine = *owner;
+  auto check = [&](const char* when) {
+    if (use_msdm) check_equal_msdm(engine, scratch_msdm(reference, working, msdm_opt), when);
+    else check_equal(engine, scratch(reference, working, opt, sides), when);
+  };
+  check("initial state");
   std::mt19937 rng(seed);
   int collapses = 0, moves = 0, what_ifs = 0;
   for (int e = 1; e <= edits; ++e) {
@@ -106,7 +134,7 @@ void random_edits(const Mesh& reference, Mesh working, int edits, int batch, dou
         const Msdm2Score after_trial = engine.score();
         CHECK(after_trial.value == before.value);  // untouched, bit for bit
         CHECK(after_trial.pooled_sum == before.pooled_sum);
-        if (sides != Msdm2Sides::forward) CHECK(after_trial.backward == before.backward);
+        if (sides != Msdm2Sides::forward && !use_msdm) CHECK(after_trial.backward == before.backward);
         engine.collapse(h);
         CHECK(std::fabs(predicted.value - engine.value()) <= 1e-12);
         CHECK(predicted.counted == engine.score().counted);
@@ -119,9 +147,9 @@ void random_edits(const Mesh& reference, Mesh working, int edits, int batch, dou
       engine.moved(random_move(working, rng, amplitude));
       ++moves;
     }
-    if (e % batch == 0) check_equal(engine, scratch(reference, working, opt, sides), "after a batch of edits");
+    if (e % batch == 0) check("after a batch of edits");
   }
-  check_equal(engine, scratch(reference, working, opt, sides), "final state");
+  check("final state");
   MESSAGE("edits: " << collapses << " collapses (" << what_ifs << " what-ifs), " << moves << " moves");
   CHECK(collapses + moves >= edits * 9 / 10);
 }
@@ -232,4 +260,32 @@ TEST_CASE("engine: a move that grows the bounding box changes the backward searc
   engine.collapse(h);
   check_equal(engine, scratch(reference, working, {}, Msdm2Sides::symmetric), "after the collapse");
   CHECK(std::fabs(predicted.value - engine.value()) <= 1e-12);
+}
+
+TEST_CASE("engine: MSDM in projection mode, 1,200 random edits on a generated mesh equal from-scratch msdm()") {
+  const Mesh reference = test::make_sphere(1.0, 4);
+  random_edits(reference, test::add_noise(reference, 0.003, 5), 1200, 100, 0.004, 19, Msdm2Sides::forward, true);
+}
+
+TEST_CASE("engine: MSDM in projection mode, 1,000 random edits on a real mesh equal from-scratch msdm()") {
+  if (!test::require_shared("MSDM engine exactness on the cow mesh")) return;
+  const Mesh reference = load_mesh(test::shared_data("mepp2/cow.off"));
+  random_edits(reference, reference, 1000, 100, 0.002, 23, Msdm2Sides::forward, true);
+}
+
+TEST_CASE("engine: MSDM, zero self-distance; a moved vertex raises it; moving it back restores it") {
+  const Mesh reference = test::make_sphere(1.0, 3);
+  Mesh working = reference;
+  Msdm2Engine engine(reference, working, MsdmOptions{});
+  CHECK(engine.metric() == EngineMetric::msdm);
+  const double zero = engine.value();  // each window against its own copy, up to projection rounding
+  CHECK(zero <= 1e-15);
+  CHECK(zero == scratch_msdm(reference, working, {}).value);
+  const Mesh::Point p = working.point(Mesh::VertexHandle(10));
+  working.point(Mesh::VertexHandle(10)) = p * 1.02;
+  engine.moved({10});
+  CHECK(engine.value() > 1e-4);
+  working.point(Mesh::VertexHandle(10)) = p;
+  engine.moved({10});
+  CHECK(engine.value() == zero);
 }

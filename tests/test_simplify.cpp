@@ -85,6 +85,65 @@ TEST_CASE("simplify: a symmetric budget holds in both orders and is stricter tha
   }
 }
 
+TEST_CASE("simplify: an MSDM budget (projection mode) holds in both orders, re-measured by msdm()") {
+  const Mesh reference = bumpy_sphere(3);
+  std::size_t previous = reference.n_vertices() + 1;
+  for (double budget : {0.1, 0.3}) {
+    for (CollapseOrder order : {CollapseOrder::perceptual, CollapseOrder::quadric}) {
+      INFO("budget " << budget << (order == CollapseOrder::quadric ? " quadric" : " perceptual"));
+      Mesh mesh = reference;
+      SimplifyOptions opt;
+      opt.metric = EngineMetric::msdm;
+      opt.max_msdm = budget;
+      opt.order = order;
+      const SimplifyResult res = simplify(reference, mesh, opt);
+      MsdmOptions mo;
+      mo.project = true;
+      CHECK(res.value == msdm::msdm(Surface::from_mesh(reference), Surface::from_mesh(mesh), mo).value);
+      CHECK(res.value <= budget);
+      // The tracked score equals msdm() of the working state (tests/test_engine);
+      // the rebuilt mesh's halfedge order can move it where eq. 11 has exact
+      // nearest-neighbour ties (this sphere is symmetric), by little.
+      CHECK(std::fabs(res.tracked_value - res.value) <= 0.01 * budget);
+      CHECK(res.runs <= 2);
+      CHECK(res.refused_by_budget > 0);
+      if (order == CollapseOrder::perceptual) {
+        CHECK(res.vertices_out < previous);  // a larger budget removes more
+        previous = res.vertices_out;
+      }
+    }
+  }
+  SimplifyOptions mixed;
+  mixed.metric = EngineMetric::msdm;
+  mixed.max_msdm2 = 0.1;
+  Mesh mesh = reference;
+  CHECK_THROWS_AS(simplify(reference, mesh, mixed), Error);
+}
+
+TEST_CASE("msdm simplify --max-msdm and --max-mos (seed curve): JSON, and compare on the written file agrees") {
+  const std::string in = test::temp_path("simplify_msdm_in.off");
+  const std::string out = test::temp_path("simplify_msdm_out.off");
+  save_mesh(in, bumpy_sphere(3));
+  std::string o, e;
+  REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --max-msdm 0.2 --json", &o, &e) == 0);
+  const json j = json::parse(o);
+  CHECK(j["metric"] == "msdm");
+  CHECK(j["budget"] == 0.2);
+  CHECK(j["value"].get<double>() <= 0.2);
+  CHECK(j["vertices"]["output"].get<int>() < 642);
+  std::string c;
+  REQUIRE(test::run_tool("compare \"" + in + "\" \"" + out + "\" --metric msdm --project --json", &c) == 0);
+  CHECK(json::parse(c)["value"].get<double>() == j["value"].get<double>());
+  // An opinion-score budget through the seed's curve (eq. 17) is an MSDM budget.
+  REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --max-mos 0.3 --json", &o, &e) == 0);
+  const json m = json::parse(o);
+  CHECK(m["metric"] == "msdm");
+  CHECK(m["max_mos"] == 0.3);
+  CHECK(std::fabs(m["budget"].get<double>() - psychometric_inverse(0.3)) <= 1e-12);
+  CHECK(m["mos"].get<double>() <= 0.3 + 1e-12);
+  CHECK(std::fabs(m["mos"].get<double>() - psychometric(m["value"].get<double>())) <= 1e-15);
+}
+
 TEST_CASE("simplify: perceptual order keeps fewer vertices than quadric order at the same budget") {
   const Mesh reference = bumpy_sphere(3);
   Mesh a = reference, b = reference;
@@ -218,10 +277,11 @@ TEST_CASE("msdm simplify: usage errors exit 2, refused requests exit 1 with one 
   std::string o, e;
   CHECK(test::run_tool("simplify \"" + in + "\" out.off", &o, &e) == 2);  // no budget or target
   CHECK(test::run_tool("simplify \"" + in + "\" out.off --max-msdm2 0.1 --target-vertices 5", &o, &e) == 2);
-  CHECK(test::run_tool("simplify \"" + in + "\" out.off --max-mos 0.3", &o, &e) == 2);
+  CHECK(test::run_tool("simplify \"" + in + "\" out.off --max-mos 0.3 --metric msdm2", &o, &e) == 2);
   CHECK(e.find("--calibration") != std::string::npos);
-  CHECK(test::run_tool("simplify \"" + in + "\" out.off --max-msdm 0.1", &o, &e) == 1);
-  CHECK(e.find("not implemented yet") != std::string::npos);
+  CHECK(test::run_tool("simplify \"" + in + "\" out.off --max-msdm 0.1 --symmetric", &o, &e) == 2);
+  CHECK(test::run_tool("simplify \"" + in + "\" out.off --max-msdm 0.1 --metric msdm", &o, &e) == 2);
+  CHECK(test::run_tool("simplify \"" + in + "\" out.off --max-msdm2 0", &o, &e) == 2);
   CHECK(test::run_tool("simplify \"" + in + "\" \"" + in + "\" --target-ratio 0.5", &o, &e) == 1);
   CHECK(load_mesh(in).n_vertices() == 162);
   CHECK(test::run_tool("simplify missing.off out.off --target-ratio 0.5", &o, &e) == 1);

@@ -37,9 +37,11 @@ void add_budget_limits(CLI::App& command, BudgetCli& budget) {
                      "budget: largest predicted opinion score (seed curve for MSDM, or --calibration)");
 }
 
-void add_budget_metric(CLI::App& command, BudgetCli& budget, const std::string& fixed) {
+void add_budget_metric(CLI::App& command, BudgetCli& budget, const std::string& fixed, ScoreMetric fallback) {
   command.add_option("--calibration", budget.calibration, "calibration file of `msdm calibrate` for --max-mos");
-  command.add_option("--metric", budget.metric, "metric of " + fixed + " and --max-mos: msdm (default) or msdm2")
+  command.add_option("--metric", budget.metric,
+                     "metric of " + fixed + " and --max-mos: msdm or msdm2 (default " +
+                         score_metric_name(fallback) + ")")
       ->check(CLI::IsMember({"msdm", "msdm2"}));
 }
 
@@ -55,7 +57,7 @@ void check_budget(const BudgetCli& b, bool fixed_given, const std::string& comma
     if (!std::isnan(v) && !(v > 0.0)) throw UsageError("a metric budget must be positive");
 }
 
-ScoreBudget resolve_budget(const BudgetCli& b) {
+ScoreBudget resolve_budget(const BudgetCli& b, ScoreMetric fallback) {
   ScoreBudget budget;
   if (!std::isnan(b.max_msdm)) {
     budget = {ScoreMetric::msdm, b.max_msdm};
@@ -68,7 +70,7 @@ ScoreBudget resolve_budget(const BudgetCli& b) {
     if (!b.metric.empty() && b.metric != score_metric_name(budget.metric))
       throw UsageError("--metric " + b.metric + " but the calibration file is for " + score_metric_name(budget.metric));
   } else {
-    budget.metric = b.metric == "msdm2" ? ScoreMetric::msdm2 : ScoreMetric::msdm;
+    budget.metric = b.metric.empty() ? fallback : b.metric == "msdm2" ? ScoreMetric::msdm2 : ScoreMetric::msdm;
   }
   return budget;
 }

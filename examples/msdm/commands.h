@@ -66,8 +66,9 @@ struct BudgetCli {
 void add_budget_limits(CLI::App& command, BudgetCli& budget);
 
 /// Registers --calibration and --metric; `fixed` names the loop's fixed-mode
-/// option ("--bits") in the help of --metric.
-void add_budget_metric(CLI::App& command, BudgetCli& budget, const std::string& fixed);
+/// option ("--bits") in the help of --metric, whose default is `fallback`.
+void add_budget_metric(CLI::App& command, BudgetCli& budget, const std::string& fixed,
+                       ScoreMetric fallback = ScoreMetric::msdm);
 
 /// Checks the budget options of `command` ("quantize"): exactly one of the
 /// three budgets and the fixed-mode option `fixed` (given: `fixed_given`),
@@ -77,10 +78,11 @@ void check_budget(const BudgetCli& budget, bool fixed_given, const std::string& 
 
 /// The budget the options name: the metric and its largest value; --max-mos
 /// through budget_from_mos (the seed's curve, seed eq. 17, or the calibration
-/// file). Without a budget (fixed mode): the --metric metric (default msdm),
-/// value 0. Throws UsageError (--max-mos with msdm2 and no calibration file,
-/// --metric other than the file's), msdm::Error (from budget_from_mos).
-ScoreBudget resolve_budget(const BudgetCli& budget);
+/// file). Without a budget (fixed mode): the --metric metric (default
+/// `fallback`), value 0. Throws UsageError (--max-mos with msdm2 and no
+/// calibration file, --metric other than the file's), msdm::Error (from
+/// budget_from_mos).
+ScoreBudget resolve_budget(const BudgetCli& budget, ScoreMetric fallback = ScoreMetric::msdm);
 
 /// Adds to a loop's JSON "max_mos" (when --max-mos was given) and, for MSDM
 /// without a calibration file, "mos": the predicted opinion score of `value`

@@ -23,47 +23,39 @@ namespace {
 
 struct SimplifyCli {
   std::string input, output;
-  double max_msdm2 = -1, max_msdm = -1, max_mos = -1, target_ratio = -1;
+  BudgetCli budget;
+  double target_ratio = -1;
   long long target_vertices = -1;
   std::string order = "perceptual";
   bool symmetric = false;
-  std::string calibration;
   int threads = 0;
   bool json = false;
 };
 
 int run(const SimplifyCli& o) {
-  const int chosen = (o.max_msdm2 >= 0) + (o.max_msdm >= 0) + (o.max_mos >= 0) + (o.target_vertices >= 0) +
-                     (o.target_ratio >= 0);
-  if (chosen != 1)
-    throw UsageError("simplify takes exactly one of --max-msdm2, --max-msdm, --max-mos, --target-vertices, "
-                     "--target-ratio");
-  if (o.max_msdm >= 0)
-    throw Error("simplify --max-msdm: MSDM budgets need the MSDM (projection mode) side of the incremental engine, "
-                "which is not implemented yet; use --max-msdm2");
+  const int targets = (o.target_vertices >= 0) + (o.target_ratio >= 0);
+  if (targets > 1) throw UsageError("simplify takes one of --target-vertices, --target-ratio");
+  check_budget(o.budget, targets == 1, "simplify", "--target-vertices, --target-ratio");
   if (o.target_ratio >= 0 && !(o.target_ratio > 0 && o.target_ratio <= 1))
     throw UsageError("--target-ratio takes a number in (0, 1]");
+  // A count with no --metric orders by MSDM2; --max-mos without a calibration
+  // file is an MSDM budget through the seed's curve (eq. 17).
+  const ScoreBudget b = resolve_budget(o.budget, ScoreMetric::msdm2);
+  if (o.symmetric && b.metric != ScoreMetric::msdm2)
+    throw UsageError("--symmetric is a mode of MSDM2 (MSDM's projection mode has one direction)");
   ensure_not_input(o.output, {o.input});
 
   SimplifyOptions opt;
   opt.order = o.order == "quadric" ? CollapseOrder::quadric : CollapseOrder::perceptual;
   opt.symmetric = o.symmetric;
-  opt.metric.threads = o.threads;
-  double budget = -1;
-  std::string metric = "msdm2";
-  if (o.max_msdm2 >= 0) budget = o.max_msdm2;
-  if (o.max_mos >= 0) {
-    if (o.calibration.empty())
-      throw UsageError("--max-mos with MSDM2 needs --calibration FILE (from `msdm calibrate --metric msdm2`): "
-                       "the seed's psychometric curve is fitted for MSDM only");
-    const ScoreBudget b = budget_from_mos(o.max_mos, o.calibration);
-    if (b.metric != ScoreMetric::msdm2)
-      throw Error("--max-mos: " + o.calibration + " calibrates MSDM, and simplify budgets only MSDM2 so far; " +
-                  "calibrate with --metric msdm2");
-    budget = b.value;
-  }
-  if (budget == 0.0) throw UsageError("the budget must be positive");
-  opt.max_msdm2 = budget;
+  opt.msdm2.threads = o.threads;
+  opt.msdm.threads = o.threads;
+  opt.metric = b.metric == ScoreMetric::msdm ? EngineMetric::msdm : EngineMetric::msdm2;
+  const double budget = b.value > 0 ? b.value : -1;
+  if (b.metric == ScoreMetric::msdm) opt.max_msdm = b.value;
+  else opt.max_msdm2 = b.value;
+  std::string metric = score_metric_name(b.metric);
+  if (o.symmetric) metric = "msdm2_symmetric";
 
   Mesh reference = load_input(o.input);
   // Counts are of the vertices in the files (isolated ones included), as the
@@ -76,16 +68,13 @@ int run(const SimplifyCli& o) {
   if (terminal)
     opt.progress = [&](std::size_t vertices, double value) {
       if (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(1)) return;
-      std::cerr << fmt::format("\rsimplify: {} vertices, {} {:.4f}   ", vertices,
-                               o.symmetric ? "symmetric MSDM2" : "MSDM2", value)
-                << std::flush;
+      std::cerr << fmt::format("\rsimplify: {} vertices, {} {:.4f}   ", vertices, metric, value) << std::flush;
     };
 
   Mesh mesh = reference;
   const SimplifyResult res = simplify(reference, mesh, opt);
   if (terminal && std::chrono::steady_clock::now() - t0 >= std::chrono::seconds(1)) std::cerr << "\n";
   const double value = res.value;
-  if (o.symmetric) metric = "msdm2_symmetric";
   if (budget > 0 && res.collapses == 0 && res.value > budget)
     throw Error(fmt::format("simplify: {} scores {} {:.6g} against itself, over the budget {:g}, so nothing "
                             "can be removed within it (projection ties between coincident vertices; see README); "
@@ -101,13 +90,14 @@ int run(const SimplifyCli& o) {
     j["metric"] = metric;
     j["value"] = value;
     j["budget"] = budget > 0 ? nlohmann::ordered_json(budget) : nlohmann::ordered_json(nullptr);
-    if (o.max_mos >= 0) j["max_mos"] = o.max_mos;
+    add_mos_json(j, o.budget, b.metric, value);
     j["vertices"] = {{"input", res.vertices_in}, {"output", res.vertices_out}};
     j["faces"] = {{"input", res.faces_in}, {"output", res.faces_out}};
     j["collapses"] = res.collapses;
     j["seconds"] = seconds;
     j["order"] = o.order;
     j["refused_by_budget"] = res.refused_by_budget;
+    j["runs"] = res.runs;
     std::cout << j.dump() << "\n";
   } else {
     std::cout << fmt::format("{} -> {}\n", o.input, o.output);
@@ -129,17 +119,14 @@ std::function<int()> add_simplify(CLI::App& app) {
   CLI::App* c = app.add_subcommand("simplify", "decimate as far as a perceptual budget allows (or to a count)");
   c->add_option("IN", o->input, "input mesh: OFF, PLY, OBJ or STL")->required();
   c->add_option("OUT", o->output, "output mesh (format by extension)")->required();
-  c->add_option("--max-msdm2", o->max_msdm2, "largest MSDM2 (output -> input) allowed")->check(CLI::NonNegativeNumber);
-  c->add_option("--max-msdm", o->max_msdm, "largest MSDM allowed (not available yet)")->check(CLI::NonNegativeNumber);
-  c->add_option("--max-mos", o->max_mos, "largest predicted opinion score allowed (needs --calibration)")
-      ->check(CLI::NonNegativeNumber);
+  add_budget_limits(*c, o->budget);
   c->add_option("--target-vertices", o->target_vertices, "stop at this many vertices")->check(CLI::PositiveNumber);
   c->add_option("--target-ratio", o->target_ratio, "stop at this fraction of the input's vertices");
   c->add_option("--order", o->order, "collapse order: perceptual (default) or quadric")
       ->check(CLI::IsMember({"perceptual", "quadric"}));
   c->add_flag("--symmetric", o->symmetric,
               "budget, order and report by the symmetric MSDM2 (mean of both directions)");
-  c->add_option("--calibration", o->calibration, "calibration file (msdm calibrate) for --max-mos");
+  add_budget_metric(*c, o->budget, "--target-*", ScoreMetric::msdm2);
   c->add_option("--threads", o->threads, "threads (default: all cores)")->check(CLI::Range(0, 1024));
   c->add_flag("--json", o->json, "print one JSON object");
   return [o] {
