@@ -4,6 +4,7 @@
 #include "metric/parallel.h"
 #include "metric/pooled_sum.h"
 #include "metric/projection_tracker.h"
+#include "metric/tracker_support.h"
 #include "metric/vertex_grid.h"
 
 #include <omp.h>
@@ -32,14 +33,12 @@ struct Msdm2ReverseTracker::Impl {
   std::vector<std::vector<std::uint32_t>> scale_samples;
   BlockedSum pooled;
   VertexGrid r_grid;  // R's vertices (fixed): which windows read a vertex
-  VertexGrid d_grid;  // D's vertices: which curvature regions an edit reaches
+  SurfaceGrid d_grid;  // D's vertices: which curvature regions an edit reaches
   std::vector<Msdm2Scratch> scratch;
   std::vector<FloodScratch> curvature_scratch;
 
-  // Deduplication stamps over R's and D's vertices.
-  std::vector<std::uint32_t> r_stamp, d_stamp;
-  std::uint32_t r_id = 0, d_id = 0;
-  std::vector<int> projected, list_k, list_q, list_c, list_w, list_blocks, touched;
+  UniqueList r_unique, d_unique;
+  std::vector<int> projected, list_k, list_q, list_c, list_read, list_w, list_blocks, touched;
   std::vector<double> new_k;
   std::vector<Vec3> sources;
 
@@ -51,8 +50,6 @@ struct Msdm2ReverseTracker::Impl {
     std::vector<std::tuple<int, int, double, std::uint32_t>> scale_local;
     std::vector<std::pair<int, double>> local;
     std::vector<std::tuple<int, double, std::uint32_t>> block;
-    std::vector<std::pair<int, Vec3>> grid_moved;
-    std::vector<int> grid_removed;
     double value = 0, pooled = 0;
     std::size_t counted = 0, samples = 0;
     // A full recompute during the trial: the whole old state.
@@ -67,18 +64,7 @@ struct Msdm2ReverseTracker::Impl {
   Impl(const Surface& reference, const Surface& degraded, const std::vector<char>& a, const Msdm2Options& o)
       : r(reference), d(degraded), alive(a), opt(o) {}
 
-  static void next(std::vector<std::uint32_t>& stamp, std::uint32_t& id, std::size_t n) {
-    if (stamp.size() != n) stamp.assign(n, 0);
-    if (++id == 0) {
-      std::fill(stamp.begin(), stamp.end(), 0u);
-      id = 1;
-    }
-  }
-  void build_d_grid() {
-    std::vector<char> present(d.vertex_count());
-    for (std::size_t v = 0; v < present.size(); ++v) present[v] = !d.isolated(int(v));
-    d_grid.build(d.points, present, d.bbox, h[0]);
-  }
+
   WindowVertex matched(int s, int q) const {
     WindowVertex x = data[s][q];
     const int f = proj->face(q);
@@ -153,7 +139,7 @@ void Msdm2ReverseTracker::full_evaluation() {
   for (int v = 0; v < nr; ++v) local_[v] = combine_scales(v);
   m.pooled.set_all(local_, [&](int v) { return !r.isolated(v); });
   m.pooled.total(pooled_sum_, counted_, value_);
-  m.build_d_grid();
+  m.d_grid.build(m.d, m.h[0]);
 }
 
 double Msdm2ReverseTracker::combine_scales(int v) const {
@@ -170,19 +156,7 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
   const Surface& r = m.r;
   Impl::Journal& j = m.journal;
 
-  // D's vertex grid follows the moves and removals.
-  for (std::size_t i = 0; i < edit.moved.size(); ++i) {
-    const int v = edit.moved[i];
-    if (!m.d_grid.contains(v)) continue;
-    if (j.open) j.grid_moved.push_back({v, edit.old_positions[i]});
-    m.d_grid.erase(v);
-    m.d_grid.insert(v, d.points[v]);
-  }
-  for (int v : edit.removed)
-    if (m.d_grid.contains(v)) {
-      if (j.open) j.grid_removed.push_back(v);
-      m.d_grid.erase(v);
-    }
+  m.d_grid.follow(d, edit, j.open);  // D's vertex grid follows the moves and removals
 
   // Step 1: the projections the changed triangles can reach.
   std::vector<int>& projected = m.projected;
@@ -202,10 +176,9 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
   }
 
   std::vector<Vec3>& sources = m.sources;
-  sources.clear();
-  for (int v : edit.moved) sources.push_back(d.points[v]);
-  for (int v : edit.rewired) sources.push_back(d.points[v]);
-  for (const Vec3& p : edit.old_positions) sources.push_back(p);
+  edit_sources(edit, d.points, sources);
+  UniqueList& du = m.d_unique;
+  UniqueList& ru = m.r_unique;
 
   std::vector<int>& touched = m.touched;
   touched.clear();
@@ -213,33 +186,16 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
   for (int s = 0; s < m.scales; ++s) {
     // D's curvature regions that reach a changed vertex or ring (within h).
     std::vector<int>& k_list = m.list_k;
-    k_list.clear();
-    Impl::next(m.d_stamp, m.d_id, d.vertex_count());
-    for (const Vec3& p : sources)
-      m.d_grid.for_each_near(p, m.h[s] * kQueryReach, d.points, [&](int u) {
-        if (m.d_stamp[u] != m.d_id) {
-          m.d_stamp[u] = m.d_id;
-          k_list.push_back(u);
-        }
-      });
+    du.start(d.vertex_count(), k_list);
+    for (const Vec3& p : sources) du.add_near(m.d_grid.grid(), p, m.h[s] * kQueryReach, d.points);
+    curvature_of(d, k_list, m.h[s], m.maxdim, m.threads, m.curvature_scratch, m.new_k);
     const int nk = int(k_list.size());
-    m.new_k.resize(nk);
-#pragma omp parallel for num_threads(m.threads) schedule(dynamic, 16) if (nk > 2048)
-    for (int i = 0; i < nk; ++i)
-      m.new_k[i] = curvature_scalar(
-          vertex_curvature(d, k_list[i], m.h[s], m.curvature_scratch[omp_get_thread_num()]), m.maxdim);
 
     // R's vertices whose matched data changes: a new projection, or a corner
     // of their triangle whose curvature changed.
     std::vector<int>& q_list = m.list_q;
-    q_list.clear();
-    Impl::next(m.r_stamp, m.r_id, r.vertex_count());
-    auto add_q = [&](int q) {
-      if (m.r_stamp[q] != m.r_id) {
-        m.r_stamp[q] = m.r_id;
-        q_list.push_back(q);
-      }
-    };
+    ru.start(r.vertex_count(), q_list);
+    auto add_q = [&](int q) { ru.add(q); };
     for (int q : projected) add_q(q);
     for (int i = 0; i < nk; ++i) {
       const int u = k_list[i];
@@ -262,29 +218,14 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
 
     // Windows that read a changed vertex of R: where they visit it or one of
     // its neighbours (a clipped edge), within rw.
-    Impl::next(m.r_stamp, m.r_id, r.vertex_count());
-    for (int q : c_list) m.r_stamp[q] = m.r_id;
-    const std::size_t direct = c_list.size();
-    for (std::size_t i = 0; i < direct; ++i) {
-      const int q = c_list[i];
-      for (int k = r.adj_begin[q]; k < r.adj_end[q]; ++k) {
-        const int t = r.adj_target[k];
-        if (m.r_stamp[t] != m.r_id) {
-          m.r_stamp[t] = m.r_id;
-          c_list.push_back(t);
-        }
-      }
-    }
-    std::vector<int>& w_list = m.list_w;
-    w_list.clear();
-    Impl::next(m.r_stamp, m.r_id, r.vertex_count());
+    std::vector<int>& read = m.list_read;
+    ru.start(r.vertex_count(), read);
+    for (int q : c_list) ru.add(q);
     for (int q : c_list)
-      m.r_grid.for_each_near(r.points[q], m.rw[s] * kQueryReach, r.points, [&](int v) {
-        if (m.r_stamp[v] != m.r_id) {
-          m.r_stamp[v] = m.r_id;
-          w_list.push_back(v);
-        }
-      });
+      for (int k = r.adj_begin[q]; k < r.adj_end[q]; ++k) ru.add(r.adj_target[k]);
+    std::vector<int>& w_list = m.list_w;
+    ru.start(r.vertex_count(), w_list);
+    for (int q : read) ru.add_near(m.r_grid, r.points[q], m.rw[s] * kQueryReach, r.points);
     std::size_t old_samples = 0, new_samples = 0;
     for (int v : w_list) {
       old_samples += m.scale_samples[s][v];
@@ -306,12 +247,10 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
   (void)nr;
 
   // Combine the scales of every touched window and re-add the blocks.
-  Impl::next(m.r_stamp, m.r_id, r.vertex_count());
   std::vector<int>& blocks = m.list_blocks;
-  blocks.clear();
+  ru.start(r.vertex_count(), blocks);  // stamps only: blocks are listed below
   for (int v : touched) {
-    if (m.r_stamp[v] == m.r_id) continue;
-    m.r_stamp[v] = m.r_id;
+    if (!ru.mark(v)) continue;
     if (j.open) j.local.push_back({v, local_[v]});
     local_[v] = combine_scales(v);
     blocks.push_back(BlockedSum::block_of(v));
@@ -335,6 +274,7 @@ void Msdm2ReverseTracker::begin_trial() {
   j.pooled = pooled_sum_;
   j.counted = counted_;
   j.samples = samples_;
+  m.d_grid.forget();
   m.proj->begin_trial();
 }
 
@@ -350,7 +290,8 @@ void Msdm2ReverseTracker::rollback() {
     m.scale_samples = std::move(j.scale_samples_all);
     m.pooled = std::move(j.pooled_all);
     local_ = std::move(j.local_all);
-    m.build_d_grid();
+    m.d_grid.build(m.d, m.h[0]);
+    m.d_grid.forget();
   } else {
     for (auto it = j.window_vertex.rbegin(); it != j.window_vertex.rend(); ++it)
       m.data[std::get<0>(*it)][std::get<1>(*it)] = std::get<2>(*it);
@@ -362,11 +303,7 @@ void Msdm2ReverseTracker::rollback() {
     for (auto it = j.local.rbegin(); it != j.local.rend(); ++it) local_[it->first] = it->second;
     for (auto it = j.block.rbegin(); it != j.block.rend(); ++it)
       m.pooled.restore(std::get<0>(*it), std::get<1>(*it), std::get<2>(*it));
-    for (auto it = j.grid_moved.rbegin(); it != j.grid_moved.rend(); ++it) {
-      m.d_grid.erase(it->first);
-      m.d_grid.insert(it->first, it->second);
-    }
-    for (int v : j.grid_removed) m.d_grid.insert(v, m.d.points[v]);
+    m.d_grid.undo(m.d);
   }
   value_ = j.value;
   pooled_sum_ = j.pooled;

@@ -3,6 +3,7 @@
 #include "metric/curvature.h"
 #include "metric/parallel.h"
 #include "metric/pooled_sum.h"
+#include "metric/tracker_support.h"
 #include "metric/vertex_grid.h"
 
 #include <omp.h>
@@ -31,14 +32,13 @@ struct Msdm2Tracker::Impl {
   std::vector<std::vector<double>> scale_local;       // window score per scale and vertex (incremental)
   std::vector<std::vector<std::uint32_t>> scale_samples;
   BlockedSum pooled;
-  VertexGrid grid;
+  SurfaceGrid grid;
   std::vector<Msdm2Scratch> scratch;                  // one per thread
   std::vector<FloodScratch> curvature_scratch;
 
-  // Dirty-set building (deduplication by stamps).
-  std::vector<std::uint32_t> stamp;
-  std::uint32_t stamp_id = 0;
+  UniqueList unique;
   std::vector<int> list_k, list_c, list_w, list_blocks, touched;
+  std::vector<double> new_k;
   std::vector<Vec3> query_points;
 
   // Trial journal: old values of everything update() overwrote.
@@ -49,8 +49,6 @@ struct Msdm2Tracker::Impl {
     std::vector<std::tuple<int, int, double, std::uint32_t>> scale_local;
     std::vector<std::pair<int, double>> local;
     std::vector<std::tuple<int, double, std::uint32_t>> block;
-    std::vector<std::pair<int, Vec3>> grid_moved;  // (v, old position)
-    std::vector<int> grid_removed;
     double value = 0, pooled = 0;
     std::size_t counted = 0, samples = 0;
     bool full = false;  // a full recompute happened: the copies below hold the state
@@ -67,19 +65,6 @@ struct Msdm2Tracker::Impl {
 
   Impl(const Surface& reference, const Surface& degraded, const Msdm2Options& o, bool inc)
       : r(reference), d(degraded), opt(o), incremental(inc) {}
-
-  void next_stamp() {
-    if (stamp.size() != d.vertex_count()) stamp.assign(d.vertex_count(), 0);
-    if (++stamp_id == 0) {
-      std::fill(stamp.begin(), stamp.end(), 0u);
-      stamp_id = 1;
-    }
-  }
-  bool mark(int v) {
-    if (stamp[v] == stamp_id) return false;
-    stamp[v] = stamp_id;
-    return true;
-  }
 };
 
 Msdm2Tracker::Msdm2Tracker(const Surface& reference, const Surface& degraded, const Msdm2Options& options,
@@ -183,11 +168,7 @@ void Msdm2Tracker::full_evaluation() {
   for (int v = 0; v < nv; ++v) local_[v] = combine_scales(v);
   m.pooled.set_all(local_, [&](int v) { return !d.isolated(v); });
   m.pooled.total(pooled_sum_, counted_, value_);
-  if (m.incremental) {
-    std::vector<char> present(nv);
-    for (int v = 0; v < nv; ++v) present[v] = !d.isolated(v);
-    m.grid.build(d.points, present, m.box, m.rw[0]);
-  }
+  if (m.incremental) m.grid.build(d, m.rw[0]);
 }
 
 double Msdm2Tracker::combine_scales(int v) const {
@@ -229,14 +210,10 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
     return;
   }
 
+  m.grid.follow(d, edit, j.open);
   // Moved vertices: new projection on R, in every scale's data.
   for (std::size_t i = 0; i < edit.moved.size(); ++i) {
     const int v = edit.moved[i];
-    if (m.grid.contains(v)) {
-      if (j.open) j.grid_moved.push_back({v, edit.old_positions[i]});
-      m.grid.erase(v);
-      m.grid.insert(v, d.points[v]);
-    }
     const SurfacePoint sp = m.index->closest(d.points[v]);
     if (j.open) j.face.push_back({v, m.face[v]});
     m.face[v] = sp.face;
@@ -248,22 +225,12 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
       x.k2 = sp.face >= 0 ? matched_curvature(r, m.kr[s], sp.face, x.p, x.proj, m.opt.interpolation) : 0.0;
     }
   }
-  for (int v : edit.removed)
-    if (m.grid.contains(v)) {
-      if (j.open) j.grid_removed.push_back(v);
-      m.grid.erase(v);
-    }
 
   // Points whose data or ring changed, where they are now and where they were.
   std::vector<Vec3>& sources = m.query_points;
-  auto add_sources = [&](const std::vector<int>& set) {
-    for (int v : set) sources.push_back(d.points[v]);
-  };
-  sources.clear();
-  add_sources(edit.moved);
-  add_sources(edit.rewired);
-  for (const Vec3& p : edit.old_positions) sources.push_back(p);
-  const std::size_t fixed_sources = sources.size();
+  edit_sources(edit, d.points, sources);
+  UniqueList& u = m.unique;
+  const VertexGrid& grid = m.grid.grid();
 
   std::vector<int>& touched = m.touched;  // union of the windows over the scales
   touched.clear();
@@ -272,54 +239,36 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
     // Curvature regions that reach a changed vertex or ring (SPEC curvature:
     // the region of v lies within h of v).
     std::vector<int>& k_list = m.list_k;
-    k_list.clear();
-    m.next_stamp();
-    sources.resize(fixed_sources);
-    for (const Vec3& p : sources)
-      m.grid.for_each_near(p, m.h[s] * kQueryReach, d.points, [&](int v) {
-        if (m.mark(v)) k_list.push_back(v);
-      });
-    for (int v : k_list)
-      if (j.open) j.window_vertex.emplace_back(s, v, data[v]);
-    const int nk = int(k_list.size());
-  // Small sets run on the calling thread: waking a team costs more than they do.
-#pragma omp parallel for num_threads(m.threads) schedule(dynamic, 16) if (nk > 2048)
-    for (int i = 0; i < nk; ++i) {
+    u.start(d.vertex_count(), k_list);
+    for (const Vec3& p : sources) u.add_near(grid, p, m.h[s] * kQueryReach, d.points);
+    curvature_of(d, k_list, m.h[s], maxdim_, m.threads, m.curvature_scratch, m.new_k);
+    for (std::size_t i = 0; i < k_list.size(); ++i) {
       const int v = k_list[i];
-      data[v].k1 = curvature_scalar(
-          vertex_curvature(d, v, m.h[s], m.curvature_scratch[omp_get_thread_num()]), maxdim_);
+      if (j.open) j.window_vertex.emplace_back(s, v, data[v]);
+      data[v].k1 = m.new_k[i];
     }
 
     // Windows that read a changed vertex: its data is read where the window
     // visits it or one of its neighbours (a clipped edge), within rw.
     std::vector<int>& c_list = m.list_c;
-    c_list.clear();
-    m.next_stamp();
-    auto add_c = [&](int v) {
-      if (m.mark(v)) c_list.push_back(v);
-    };
-    for (int v : k_list) add_c(v);
-    for (int v : edit.moved) add_c(v);
-    for (int v : edit.rewired) add_c(v);
-    for (int v : edit.old_neighbours) add_c(v);
+    u.start(d.vertex_count(), c_list);
+    for (int v : k_list) u.add(v);
+    for (int v : edit.moved) u.add(v);
+    for (int v : edit.rewired) u.add(v);
+    for (int v : edit.old_neighbours) u.add(v);
     const std::size_t direct = c_list.size();
     for (std::size_t i = 0; i < direct; ++i) {
       const int v = c_list[i];
-      for (int k = d.adj_begin[v]; k < d.adj_end[v]; ++k) add_c(d.adj_target[k]);
+      for (int k = d.adj_begin[v]; k < d.adj_end[v]; ++k) u.add(d.adj_target[k]);
     }
     std::vector<int>& w_list = m.list_w;
-    w_list.clear();
-    m.next_stamp();
-    auto near_w = [&](const Vec3& p) {
-      m.grid.for_each_near(p, m.rw[s] * kQueryReach, d.points, [&](int v) {
-        if (m.mark(v)) w_list.push_back(v);
-      });
-    };
-    for (int v : c_list) near_w(d.points[v]);
-    for (const Vec3& p : edit.old_positions) near_w(p);
+    u.start(d.vertex_count(), w_list);
+    const double reach = m.rw[s] * kQueryReach;
+    for (int v : c_list) u.add_near(grid, d.points[v], reach, d.points);
+    for (const Vec3& p : edit.old_positions) u.add_near(grid, p, reach, d.points);
     for (int v : edit.removed) {
-      near_w(d.points[v]);
-      if (m.mark(v)) w_list.push_back(v);  // no longer in the grid: its window goes (isolated now)
+      u.add_near(grid, d.points[v], reach, d.points);
+      u.add(v);  // no longer in the grid: its window goes (isolated now)
     }
     std::size_t old_samples = 0, new_samples = 0;
     for (int v : w_list) {
@@ -343,13 +292,12 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
   }
 
   // Combine the scales of every touched vertex and re-add the blocks.
-  m.next_stamp();
   for (int v : edit.removed) touched.push_back(v);
   for (int v : edit.rewired) touched.push_back(v);
   std::vector<int>& blocks = m.list_blocks;
-  blocks.clear();
+  u.start(d.vertex_count(), blocks);  // stamps only: blocks are listed below
   for (int v : touched) {
-    if (!m.mark(v)) continue;
+    if (!u.mark(v)) continue;
     const double value = combine_scales(v);
     if (j.open) j.local.push_back({v, local_[v]});
     local_[v] = value;
@@ -369,6 +317,7 @@ void Msdm2Tracker::begin_trial() {
   if (j.open) throw Error("MSDM2 tracker: a trial is already open");
   j = Impl::Journal{};
   j.open = true;
+  impl_->grid.forget();
   j.value = value_;
   j.pooled = pooled_sum_;
   j.counted = counted_;
@@ -391,9 +340,8 @@ void Msdm2Tracker::rollback() {
     m.pooled = std::move(j.pooled_all);
     local_ = std::move(j.local_all);
     maxdim_ = m.box.maxdim();
-    std::vector<char> present(m.d.vertex_count());
-    for (std::size_t v = 0; v < present.size(); ++v) present[v] = !m.d.isolated(int(v));
-    m.grid.build(m.d.points, present, m.box, m.rw[0]);
+    m.grid.build(m.d, m.rw[0]);
+    m.grid.forget();
   } else {
     for (auto it = j.window_vertex.rbegin(); it != j.window_vertex.rend(); ++it)
       m.data[std::get<0>(*it)][std::get<1>(*it)] = std::get<2>(*it);
@@ -405,12 +353,7 @@ void Msdm2Tracker::rollback() {
     for (auto it = j.local.rbegin(); it != j.local.rend(); ++it) local_[it->first] = it->second;
     for (auto it = j.block.rbegin(); it != j.block.rend(); ++it)
       m.pooled.restore(std::get<0>(*it), std::get<1>(*it), std::get<2>(*it));
-    // The caller restores D's points before rolling back.
-    for (auto it = j.grid_moved.rbegin(); it != j.grid_moved.rend(); ++it) {
-      m.grid.erase(it->first);
-      m.grid.insert(it->first, it->second);
-    }
-    for (int v : j.grid_removed) m.grid.insert(v, m.d.points[v]);
+    m.grid.undo(m.d);  // the caller restored D's points before rolling back
   }
   value_ = j.value;
   pooled_sum_ = j.pooled;

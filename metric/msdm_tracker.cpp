@@ -4,6 +4,7 @@
 #include "metric/parallel.h"
 #include "metric/pooled_sum.h"
 #include "metric/projection_tracker.h"
+#include "metric/tracker_support.h"
 #include "metric/vertex_grid.h"
 
 #include <omp.h>
@@ -28,13 +29,12 @@ struct MsdmTracker::Impl {
   std::vector<detail::MsdmTerms> terms;      // per vertex of x
   BlockedSum sum_l, sum_c, sum_s;
   VertexGrid centre_grid;  // the window centres on y (projections), by vertex of x
-  VertexGrid y_grid;       // y's vertices, for the curvature regions
+  SurfaceGrid y_grid;      // y's vertices, for the curvature regions
   std::vector<detail::MsdmScratch> scratch;
   std::vector<FloodScratch> curvature_scratch;
   std::size_t samples = 0;
 
-  std::vector<std::uint32_t> x_stamp, y_stamp;
-  std::uint32_t x_id = 0, y_id = 0;
+  UniqueList x_unique, y_unique;
   std::vector<int> projected, list_k, list_u, list_w, blocks;
   std::vector<double> new_k;
   std::vector<Vec3> sources;
@@ -44,8 +44,7 @@ struct MsdmTracker::Impl {
     std::vector<std::pair<int, double>> ky;
     std::vector<std::tuple<int, detail::MsdmTerms, double>> terms;  // (v, old terms, old local)
     std::vector<std::tuple<int, double, std::uint32_t, double, std::uint32_t, double, std::uint32_t>> block;
-    std::vector<std::pair<int, Vec3>> y_moved;
-    std::vector<int> y_removed, centre_moved;
+    std::vector<int> centre_moved;
     double value = 0.0;
     MsdmResult res;  // moments, windows, samples (local restored per vertex)
     std::size_t samples = 0;
@@ -58,13 +57,6 @@ struct MsdmTracker::Impl {
   Impl(const Surface& r, const Surface& d, const std::vector<char>& a, const MsdmOptions& o)
       : x(r), y(d), alive(a), opt(o) {}
 
-  static void next(std::vector<std::uint32_t>& stamp, std::uint32_t& id, std::size_t n) {
-    if (stamp.size() != n) stamp.assign(n, 0);
-    if (++id == 0) {
-      std::fill(stamp.begin(), stamp.end(), 0u);
-      id = 1;
-    }
-  }
   bool counted(int v) const { return !x.isolated(v); }
   bool has_window(int v) const { return counted(v) && proj->face(v) >= 0; }
   /// Re-files window v's centre (its projection) in the centre grid.
@@ -73,9 +65,7 @@ struct MsdmTracker::Impl {
     if (has_window(v)) centre_grid.insert(v, proj->point(v));
   }
   void build_grids() {
-    std::vector<char> present(y.vertex_count());
-    for (std::size_t v = 0; v < present.size(); ++v) present[v] = !y.isolated(int(v));
-    y_grid.build(y.points, present, y.bbox, rc);
+    y_grid.build(y, rc);
     std::vector<char> with(x.vertex_count());
     for (std::size_t v = 0; v < with.size(); ++v) with[v] = has_window(int(v));
     centre_grid.build(proj->points(), with, bounding_box(proj->points()), rw);
@@ -163,18 +153,7 @@ void MsdmTracker::update(const SurfaceEdit& edit, const std::vector<int>& faces)
   const Surface& x = m.x;
   Impl::Journal& j = m.journal;
 
-  for (std::size_t i = 0; i < edit.moved.size(); ++i) {
-    const int u = edit.moved[i];
-    if (!m.y_grid.contains(u)) continue;
-    if (j.open) j.y_moved.push_back({u, edit.old_positions[i]});
-    m.y_grid.erase(u);
-    m.y_grid.insert(u, y.points[u]);
-  }
-  for (int u : edit.removed)
-    if (m.y_grid.contains(u)) {
-      if (j.open) j.y_removed.push_back(u);
-      m.y_grid.erase(u);
-    }
+  m.y_grid.follow(y, edit, j.open);
 
   std::vector<int>& projected = m.projected;
   if (m.proj->update(faces, projected) || (j.open && j.full)) {
@@ -197,38 +176,20 @@ void MsdmTracker::update(const SurfaceEdit& edit, const std::vector<int>& faces)
 
   // y's curvature regions that reach a changed vertex or ring (within rc).
   std::vector<Vec3>& sources = m.sources;
-  sources.clear();
-  for (int u : edit.moved) sources.push_back(y.points[u]);
-  for (int u : edit.rewired) sources.push_back(y.points[u]);
-  for (const Vec3& p : edit.old_positions) sources.push_back(p);
+  edit_sources(edit, y.points, sources);
+  UniqueList& yu = m.y_unique;
+  UniqueList& xu = m.x_unique;
   std::vector<int>& k_list = m.list_k;
-  k_list.clear();
-  Impl::next(m.y_stamp, m.y_id, y.vertex_count());
-  for (const Vec3& p : sources)
-    m.y_grid.for_each_near(p, m.rc * kQueryReach, y.points, [&](int u) {
-      if (m.y_stamp[u] != m.y_id) {
-        m.y_stamp[u] = m.y_id;
-        k_list.push_back(u);
-      }
-    });
+  yu.start(y.vertex_count(), k_list);
+  for (const Vec3& p : sources) yu.add_near(m.y_grid.grid(), p, m.rc * kQueryReach, y.points);
+  curvature_of(y, k_list, m.rc, m.maxdim, m.threads, m.curvature_scratch, m.new_k);
   const int nk = int(k_list.size());
-  m.new_k.resize(nk);
-#pragma omp parallel for num_threads(m.threads) schedule(dynamic, 16) if (nk > 2048)
-  for (int i = 0; i < nk; ++i)
-    m.new_k[i] =
-        curvature_scalar(vertex_curvature(y, k_list[i], m.rc, m.curvature_scratch[omp_get_thread_num()]), m.maxdim);
 
   // The vertices of y a window may read differently now: changed curvature,
   // moved, rewired or removed, and their neighbours (edge points).
   std::vector<int>& u_list = m.list_u;
-  u_list.clear();
-  Impl::next(m.y_stamp, m.y_id, y.vertex_count());
-  auto add_u = [&](int u) {
-    if (m.y_stamp[u] != m.y_id) {
-      m.y_stamp[u] = m.y_id;
-      u_list.push_back(u);
-    }
-  };
+  yu.start(y.vertex_count(), u_list);
+  auto add_u = [&](int u) { yu.add(u); };
   for (int i = 0; i < nk; ++i) {
     const int u = k_list[i];
     if (m.new_k[i] == m.ky[u]) continue;
@@ -250,14 +211,8 @@ void MsdmTracker::update(const SurfaceEdit& edit, const std::vector<int>& faces)
   // before a move); a centre whose triangle has such a vertex as a corner
   // (its curvature, its seeds).
   std::vector<int>& w_list = m.list_w;
-  w_list.clear();
-  Impl::next(m.x_stamp, m.x_id, x.vertex_count());
-  auto add_w = [&](int v) {
-    if (m.x_stamp[v] != m.x_id) {
-      m.x_stamp[v] = m.x_id;
-      w_list.push_back(v);
-    }
-  };
+  xu.start(x.vertex_count(), w_list);
+  auto add_w = [&](int v) { xu.add(v); };
   for (int v : projected) add_w(v);
   const std::vector<Vec3>& centres = m.proj->points();
   for (int u : u_list) {
@@ -312,6 +267,7 @@ void MsdmTracker::begin_trial() {
   j.res.samples = res_.samples;
   j.res.value = res_.value;
   j.samples = m.samples;
+  m.y_grid.forget();
   m.proj->begin_trial();
 }
 
@@ -328,6 +284,7 @@ void MsdmTracker::rollback() {
     m.sum_c = std::move(j.c_all);
     m.sum_s = std::move(j.s_all);
     m.build_grids();
+    m.y_grid.forget();
   } else {
     for (auto it = j.ky.rbegin(); it != j.ky.rend(); ++it) m.ky[it->first] = it->second;
     for (auto it = j.terms.rbegin(); it != j.terms.rend(); ++it) {
@@ -340,11 +297,7 @@ void MsdmTracker::rollback() {
       m.sum_c.restore(b, std::get<3>(*it), std::get<4>(*it));
       m.sum_s.restore(b, std::get<5>(*it), std::get<6>(*it));
     }
-    for (auto it = j.y_moved.rbegin(); it != j.y_moved.rend(); ++it) {
-      m.y_grid.erase(it->first);
-      m.y_grid.insert(it->first, it->second);
-    }
-    for (int u : j.y_removed) m.y_grid.insert(u, m.y.points[u]);
+    m.y_grid.undo(m.y);
     // The projections are restored: put their centres back.
     for (int v : j.centre_moved) m.refile_centre(v);
   }

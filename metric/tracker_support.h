@@ -1,0 +1,120 @@
+// Pieces the incremental trackers share (Msdm2Tracker, Msdm2ReverseTracker,
+// MsdmTracker): deduplicating vertex lists, the curvature regions an edit
+// reaches, and a vertex grid that follows the edited surface.
+#pragma once
+
+#include "metric/curvature.h"
+#include "metric/flood.h"
+#include "metric/msdm2_tracker.h"
+#include "metric/vertex_grid.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+namespace msdm {
+
+/// Builds lists of vertices in which each appears once (stamps, O(1) reset).
+class UniqueList {
+ public:
+  /// Starts a new list over `n` vertices: `out` is cleared and filled by add().
+  void start(std::size_t n, std::vector<int>& out) {
+    if (stamp_.size() != n) stamp_.assign(n, 0);
+    if (++id_ == 0) {
+      std::fill(stamp_.begin(), stamp_.end(), 0u);
+      id_ = 1;
+    }
+    out_ = &out;
+    out.clear();
+  }
+  /// Marks v without listing it (it will not be added).
+  bool mark(int v) {
+    if (stamp_[v] == id_) return false;
+    stamp_[v] = id_;
+    return true;
+  }
+  void add(int v) {
+    if (mark(v)) out_->push_back(v);
+  }
+  /// Adds every vertex of `grid` within `radius` of p.
+  void add_near(const VertexGrid& grid, const Vec3& p, double radius, const std::vector<Vec3>& points) {
+    grid.for_each_near(p, radius, points, [&](int v) { add(v); });
+  }
+
+ private:
+  std::vector<std::uint32_t> stamp_;
+  std::uint32_t id_ = 0;
+  std::vector<int>* out_ = nullptr;
+};
+
+/// The points an edit changed around: moved vertices where they are and
+/// where they were, and the vertices whose ring changed.
+inline void edit_sources(const SurfaceEdit& edit, const std::vector<Vec3>& points, std::vector<Vec3>& out) {
+  out.clear();
+  for (int v : edit.moved) out.push_back(points[v]);
+  for (int v : edit.rewired) out.push_back(points[v]);
+  for (const Vec3& p : edit.old_positions) out.push_back(p);
+}
+
+/// The SPEC curvature scalar k (radius r) of every vertex of `list` on s,
+/// into out[i]; on the calling thread for small lists (waking a team costs
+/// more than they do).
+inline void curvature_of(const Surface& s, const std::vector<int>& list, double r, double maxdim, int threads,
+                         std::vector<FloodScratch>& scratch, std::vector<double>& out) {
+  const int n = int(list.size());
+  out.resize(n);
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 16) if (n > 2048)
+  for (int i = 0; i < n; ++i)
+    out[i] = curvature_scalar(vertex_curvature(s, list[i], r, scratch[omp_get_thread_num()]), maxdim);
+}
+
+/// A VertexGrid over the non-isolated vertices of an edited surface, with the
+/// record of its changes during a trial.
+class SurfaceGrid {
+ public:
+  void build(const Surface& s, double cell) {
+    std::vector<char> present(s.vertex_count());
+    for (std::size_t v = 0; v < present.size(); ++v) present[v] = !s.isolated(int(v));
+    grid_.build(s.points, present, s.bbox, cell);
+  }
+  /// Follows the moves and removals of `edit` (s holds the new state);
+  /// recorded when `record`.
+  void follow(const Surface& s, const SurfaceEdit& edit, bool record) {
+    for (std::size_t i = 0; i < edit.moved.size(); ++i) {
+      const int v = edit.moved[i];
+      if (!grid_.contains(v)) continue;
+      if (record) moved_.push_back({v, edit.old_positions[i]});
+      grid_.erase(v);
+      grid_.insert(v, s.points[v]);
+    }
+    for (int v : edit.removed)
+      if (grid_.contains(v)) {
+        if (record) removed_.push_back(v);
+        grid_.erase(v);
+      }
+  }
+  /// Undoes the recorded changes (s holds the restored state) and forgets them.
+  void undo(const Surface& s) {
+    for (auto it = moved_.rbegin(); it != moved_.rend(); ++it) {
+      grid_.erase(it->first);
+      grid_.insert(it->first, it->second);
+    }
+    for (int v : removed_) grid_.insert(v, s.points[v]);
+    forget();
+  }
+  void forget() {
+    moved_.clear();
+    removed_.clear();
+  }
+  const VertexGrid& grid() const { return grid_; }
+
+ private:
+  VertexGrid grid_;
+  std::vector<std::pair<int, Vec3>> moved_;
+  std::vector<int> removed_;
+};
+
+}  // namespace msdm
