@@ -343,73 +343,94 @@ ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std:
   impl_->slack = tolerance.slack;
 
   const std::int64_t nf = std::int64_t(triangles.size());
-  std::vector<Vec3> centre(nf);
-  std::vector<double> radius(nf);
+  {  // the temporaries are released before the trees are built (peak memory)
+    // Radii only: the centres are recomputed where they are stored (the same
+    // bits), so that no array of them is needed meanwhile.
+    std::vector<double> radius(nf);
 #pragma omp parallel for schedule(static)
-  for (std::int64_t f = 0; f < nf; ++f) {
-    const Triangle t{points[triangles[f][0]], points[triangles[f][1]], points[triangles[f][2]]};
-    bounding_sphere(t, &centre[f], &radius[f]);
-  }
-
-  // Radius classes: from the largest radius R down, a class takes every
-  // remaining triangle of radius >= R / 2 (so its bound uses at most twice a
-  // member's own radius); triangles of radius 0 join the last class. The cuts
-  // follow the data, so a mesh of near-uniform triangles gets a single class.
-  // One pass over the triangles per class.
-  std::vector<int> class_of(nf, -1);
-  int n_classes = 0;
-  double top = 0.0;
-  for (std::int64_t f = 0; f < nf; ++f) top = std::max(top, radius[f]);
-  while (top > 0.0) {
-    const double cut = 0.5 * top;
-    double next = 0.0;
     for (std::int64_t f = 0; f < nf; ++f) {
-      if (class_of[f] >= 0) continue;
-      if (radius[f] >= cut)
-        class_of[f] = n_classes;
-      else
-        next = std::max(next, radius[f]);
+      const Triangle t{points[triangles[f][0]], points[triangles[f][1]], points[triangles[f][2]]};
+      Vec3 centre;
+      bounding_sphere(t, &centre, &radius[f]);
     }
-    ++n_classes;
-    top = next;
-  }
-  if (n_classes == 0) n_classes = 1;  // every triangle is a point
-  std::vector<std::vector<int>> members(n_classes);
-  for (std::int64_t f = 0; f < nf; ++f) members[class_of[f] >= 0 ? class_of[f] : n_classes - 1].push_back(int(f));
 
-  // Within a class, members go in Morton order of their centres, so that the
-  // triangles one kd-tree leaf tests lie close together in memory (this also
-  // halves the tree's build time). Sort keys: the Morton code's high bits,
-  // then the member's position, packed in one integer.
-  const Vec3 extent = (hi - lo).cwiseMax(Vec3::Constant(std::numeric_limits<double>::min()));
-  for (const std::vector<int>& list : members) {
-    const std::int64_t n = std::int64_t(list.size());
-    int index_bits = 1;
-    while ((std::int64_t(1) << index_bits) < n) ++index_bits;
-    std::vector<std::uint64_t> keys(n);
+    // Radius classes: from the largest radius R down, a class takes every
+    // remaining triangle of radius >= R / 2 (so its bound uses at most twice a
+    // member's own radius); triangles of radius 0 join the last class. The cuts
+    // follow the data, so a mesh of near-uniform triangles gets a single class.
+    // One pass over the triangles per class.
+    std::vector<int> class_of(nf, -1);
+    int n_classes = 0;
+    double top = 0.0;
+    for (std::int64_t f = 0; f < nf; ++f) top = std::max(top, radius[f]);
+    while (top > 0.0) {
+      const double cut = 0.5 * top;
+      double next = 0.0;
+      for (std::int64_t f = 0; f < nf; ++f) {
+        if (class_of[f] >= 0) continue;
+        if (radius[f] >= cut)
+          class_of[f] = n_classes;
+        else
+          next = std::max(next, radius[f]);
+      }
+      ++n_classes;
+      top = next;
+    }
+    if (n_classes == 0) n_classes = 1;  // every triangle is a point
+    std::vector<std::vector<int>> members(n_classes);
+    if (n_classes == 1) {
+      members[0].resize(nf);
+      for (std::int64_t f = 0; f < nf; ++f) members[0][f] = int(f);
+    } else {
+      for (std::int64_t f = 0; f < nf; ++f) members[class_of[f] >= 0 ? class_of[f] : n_classes - 1].push_back(int(f));
+    }
+    std::vector<int>().swap(class_of);
+
+    // Within a class, members go in Morton order of their centroids, so that
+    // the triangles one kd-tree leaf tests lie close together in memory (this
+    // also halves the tree's build time). Sort keys: the Morton code's high
+    // bits, then the member's position, packed in one integer. (The order
+    // changes no result: the search is exact and the tie rule picks by face
+    // index.)
+    const Vec3 extent = (hi - lo).cwiseMax(Vec3::Constant(std::numeric_limits<double>::min()));
+    for (std::vector<int>& list : members) {
+      const std::int64_t n = std::int64_t(list.size());
+      int index_bits = 1;
+      while ((std::int64_t(1) << index_bits) < n) ++index_bits;
+      std::vector<std::uint64_t> keys(n);
 #pragma omp parallel for schedule(static)
-    for (std::int64_t i = 0; i < n; ++i)
-      keys[i] = (morton_code(centre[list[i]], lo, extent) >> index_bits << index_bits) | std::uint64_t(i);
-    std::sort(keys.begin(), keys.end());
-    const std::uint64_t index_mask = (std::uint64_t(1) << index_bits) - 1;
+      for (std::int64_t i = 0; i < n; ++i) {
+        const auto& t = triangles[list[i]];
+        const Vec3 centroid = (points[t[0]] + points[t[1]] + points[t[2]]) / 3.0;
+        keys[i] = (morton_code(centroid, lo, extent) >> index_bits << index_bits) | std::uint64_t(i);
+      }
+      std::sort(keys.begin(), keys.end());
+      const std::uint64_t index_mask = (std::uint64_t(1) << index_bits) - 1;
 
-    auto cls = std::make_unique<RadiusClass>();  // on the heap: its tree refers to cls->cloud
-    cls->points = &impl_->points;
-    cls->centres.resize(3 * n);
-    cls->members.resize(n);
-    double max_radius = 0.0;
+      auto cls = std::make_unique<RadiusClass>();  // on the heap: its tree refers to cls->cloud
+      cls->points = &impl_->points;
+      cls->centres.resize(3 * n);
+      cls->members.resize(n);
+      double max_radius = 0.0;
 #pragma omp parallel for schedule(static) reduction(max : max_radius)
-    for (std::int64_t i = 0; i < n; ++i) {
-      const int f = list[keys[i] & index_mask];
-      for (int k = 0; k < 3; ++k) cls->centres[3 * i + k] = centre[f][k];
-      cls->members[i] = {triangles[f], f, radius[f]};
-      max_radius = std::max(max_radius, radius[f]);
+      for (std::int64_t i = 0; i < n; ++i) {
+        const int f = list[keys[i] & index_mask];
+        const Triangle t{points[triangles[f][0]], points[triangles[f][1]], points[triangles[f][2]]};
+        Vec3 centre;
+        double r;
+        bounding_sphere(t, &centre, &r);
+        for (int k = 0; k < 3; ++k) cls->centres[3 * i + k] = centre[k];
+        cls->members[i] = {triangles[f], f, radius[f]};
+        max_radius = std::max(max_radius, radius[f]);
+      }
+      cls->max_radius = max_radius;
+      cls->cloud.xyz = &cls->centres;
+      impl_->classes.push_back(std::move(cls));
+      std::vector<int>().swap(list);
     }
-    cls->max_radius = max_radius;
-    cls->cloud.xyz = &cls->centres;
-    cls->tree = std::make_unique<CentreTree>(3, cls->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(8));
-    impl_->classes.push_back(std::move(cls));
   }
+  for (auto& cls : impl_->classes)
+    cls->tree = std::make_unique<CentreTree>(3, cls->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(8));
   // Search the most populated classes first: they most likely hold the
   // nearest triangle, and a small `best` found early prunes the others.
   std::stable_sort(impl_->classes.begin(), impl_->classes.end(),
