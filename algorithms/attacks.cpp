@@ -91,7 +91,14 @@ double diagonal_of(const Mesh& m) {
 }
 }  // namespace
 
-std::vector<Attack> standard_attacks(std::uint64_t seed) {
+Mesh decimate_quadric_step(const Mesh& mesh, std::size_t target_vertices) {
+  Mesh c = mesh;
+  decimate_quadric(c, target_vertices);
+  return c;
+}
+
+std::vector<Attack> standard_attacks(std::uint64_t seed, SimplifyStep simplify_step) {
+  if (!simplify_step) simplify_step = decimate_quadric_step;
   std::vector<Attack> list;
   for (double a : {0.001, 0.003, 0.005})
     list.push_back({"noise", a, true, true, [a, seed](const Mesh& m) {
@@ -112,10 +119,8 @@ std::vector<Attack> standard_attacks(std::uint64_t seed) {
                       return c;
                     }});
   for (double f : {0.5, 0.25})
-    list.push_back({"simplification", f, true, false, [f](const Mesh& m) {
-                      Mesh c = m;
-                      decimate_quadric(c, std::size_t(std::llround(f * double(m.n_vertices()))));
-                      return c;
+    list.push_back({"simplification", f, true, false, [f, simplify_step](const Mesh& m) {
+                      return simplify_step(m, std::size_t(std::llround(f * double(m.n_vertices()))));
                     }});
   {
     Attack a{"similarity", 0.0, true, true, nullptr};

@@ -1,12 +1,13 @@
 // Attacks on a watermarked mesh (Cho, Prost, Jung 2007, section on
 // robustness): distortionless ones (similarity transform, vertex reordering)
 // and distortions (additive noise, Taubin smoothing, coordinate quantization,
-// quadric simplification). Every random choice comes from a seed through
+// simplification, injectable). Every random choice comes from a seed through
 // splitmix64, so the attacked meshes are the same on every platform.
 #pragma once
 
 #include "metric/mesh.h"
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -43,12 +44,24 @@ struct Attack {
   std::function<Mesh(const Mesh&)> apply;
 };
 
+/// The simplification step of the simplification attack: a copy of the mesh
+/// simplified to (about) `target_vertices` vertices. algorithms/ cannot reach
+/// the perceptual simplifier of control/, so the caller injects it
+/// (control/strength_search.cpp's run_attacks passes msdm::simplify in
+/// quadric order).
+using SimplifyStep = std::function<Mesh(const Mesh& mesh, std::size_t target_vertices)>;
+
+/// The simplification step used when none is given: OpenMesh quadric
+/// decimation (decimate_quadric, algorithms/decimate.h).
+Mesh decimate_quadric_step(const Mesh& mesh, std::size_t target_vertices);
+
 /// The attacks of the issue, in this order: additive uniform noise of 0.001,
 /// 0.003 and 0.005 of maxdim per coordinate; Taubin smoothing (lambda 0.5,
 /// mu -0.53) of 10, 30 and 50 iterations; quantization to 8, 9, 10, 11 and
-/// 12 bits; quadric simplification to 50% and 25% of the vertices; a random
-/// similarity transform; a random vertex reordering. `seed` drives the noise,
-/// the similarity and the reordering.
-std::vector<Attack> standard_attacks(std::uint64_t seed = 1);
+/// 12 bits; simplification to 50% and 25% of the vertices (target
+/// llround(fraction * vertices), by `simplify_step`, decimate_quadric_step
+/// when empty); a random similarity transform; a random vertex reordering.
+/// `seed` drives the noise, the similarity and the reordering.
+std::vector<Attack> standard_attacks(std::uint64_t seed = 1, SimplifyStep simplify_step = {});
 
 }  // namespace msdm

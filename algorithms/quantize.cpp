@@ -11,10 +11,7 @@ double quantization_step(double range, int bits) {
   return range / (std::ldexp(1.0, bits) - 1.0);
 }
 
-QuantizationReport quantize_positions(Mesh& mesh, int bits) {
-  if (bits < 1 || bits > max_quantization_bits)
-    throw Error("quantize: bits must be in [1, " + std::to_string(max_quantization_bits) + "], got " +
-                std::to_string(bits));
+QuantizationFrame quantization_frame(const Mesh& mesh) {
   if (mesh.n_vertices() == 0) throw Error("quantize: the mesh has no vertex");
   Mesh::Point lo = mesh.point(*mesh.vertices_begin()), hi = lo;
   for (auto v : mesh.vertices()) {
@@ -24,21 +21,37 @@ QuantizationReport quantize_positions(Mesh& mesh, int bits) {
       hi[c] = std::max(hi[c], p[c]);
     }
   }
-  const double range = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
-  if (!(range > 0.0)) throw Error("quantize: the mesh's bounding box is a single point");
+  QuantizationFrame f;
+  f.origin = lo;
+  f.range = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+  if (!(f.range > 0.0)) throw Error("quantize: the mesh's bounding box is a single point");
+  return f;
+}
+
+double quantization_max_index(int bits) { return std::ldexp(1.0, bits) - 1.0; }
+
+double quantize_coordinate(double x, double origin, double step, double max_index) {
+  // Nearest grid index, clamped to the grid (rounding can only reach its ends).
+  const double index = std::clamp(std::floor((x - origin) / step + 0.5), 0.0, max_index);
+  return origin + index * step;
+}
+
+QuantizationReport quantize_positions(Mesh& mesh, int bits) {
+  if (bits < 1 || bits > max_quantization_bits)
+    throw Error("quantize: bits must be in [1, " + std::to_string(max_quantization_bits) + "], got " +
+                std::to_string(bits));
+  const QuantizationFrame frame = quantization_frame(mesh);
 
   QuantizationReport r;
   r.bits = bits;
-  r.step = quantization_step(range, bits);
-  const double max_index = std::ldexp(1.0, bits) - 1.0;
+  r.step = quantization_step(frame.range, bits);
+  const double max_index = quantization_max_index(bits);
   double sum_sq = 0.0;
   for (auto v : mesh.vertices()) {
     Mesh::Point& p = mesh.point(v);
     Mesh::Point q;
     for (int c = 0; c < 3; ++c) {
-      // Nearest grid index, clamped to the grid (rounding can only reach it).
-      const double index = std::min(max_index, std::floor((p[c] - lo[c]) / r.step + 0.5));
-      q[c] = lo[c] + index * r.step;
+      q[c] = quantize_coordinate(p[c], frame.origin[c], r.step, max_index);
       r.max_coordinate_error = std::max(r.max_coordinate_error, std::abs(q[c] - p[c]));
     }
     const double d2 = (q - p).sqrnorm();

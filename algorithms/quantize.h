@@ -27,6 +27,25 @@ struct QuantizationReport {
 /// range / (2^q - 1).
 double quantization_step(double range, int bits);
 
+/// The frame of the Draco grid of a mesh: its origin is the bounding box's
+/// minimum corner, its range the box's largest side.
+struct QuantizationFrame {
+  Mesh::Point origin;
+  double range = 0.0;
+};
+
+/// The quantization frame of `mesh`. Throws msdm::Error when the mesh has no
+/// vertex or its bounding box is a single point.
+QuantizationFrame quantization_frame(const Mesh& mesh);
+
+/// Largest grid index of q bits: 2^q - 1.
+double quantization_max_index(int bits);
+
+/// The grid value nearest to coordinate x on the grid origin + i step, i an
+/// integer in [0, max_index]: origin + clamp(floor((x - origin) / step + 0.5),
+/// 0, max_index) step.
+double quantize_coordinate(double x, double origin, double step, double max_index);
+
 /// Quantizes every vertex position of `mesh` to `bits` bits per coordinate and
 /// writes the dequantized positions back: x' = min_x + round((x - min_x) / s) s,
 /// s = quantization_step(largest bbox side, bits); each coordinate moves by at

@@ -56,5 +56,10 @@ endif()
 msdm_add_bench(bench_quantize bench_quantize.cpp)
 target_compile_definitions(bench_quantize PRIVATE MSDM_BENCH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 
+# bench_adaptive_quantize: uniform bits against octree cells with their own
+# bit depths (control/adaptive_bit_search.h) at the same budgets.
+msdm_add_bench(bench_adaptive_quantize bench_adaptive_quantize.cpp)
+target_compile_definitions(bench_adaptive_quantize PRIVATE MSDM_BENCH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+
 # Incremental engine: update after one collapse versus a full evaluation.
 msdm_add_bench(bench_engine bench_engine.cpp)

@@ -1,6 +1,7 @@
 #include "control/strength_search.h"
 
 #include "algorithms/attacks.h"
+#include "control/simplify.h"
 
 #include <algorithm>
 #include <cmath>
@@ -58,10 +59,20 @@ StrengthSearchResult search_strength(const Mesh& mesh, const std::string& key, c
   return r;
 }
 
+Mesh simplify_attack_step(const Mesh& mesh, std::size_t target_vertices) {
+  SimplifyOptions o;
+  o.order = CollapseOrder::quadric;
+  o.max_msdm2 = 0.0;  // no budget: the engine does not run
+  o.target_vertices = target_vertices;
+  Mesh c = mesh;
+  simplify(mesh, c, o);
+  return c;
+}
+
 std::vector<AttackOutcome> run_attacks(const Mesh& marked, const std::string& key, const std::vector<int>& payload,
                                        const MeshScorer& scorer, std::uint64_t seed) {
   std::vector<AttackOutcome> out;
-  for (const Attack& a : standard_attacks(seed)) {
+  for (const Attack& a : standard_attacks(seed, simplify_attack_step)) {
     const Mesh attacked = a.apply(marked);
     AttackOutcome o;
     o.name = a.name;

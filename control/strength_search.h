@@ -62,7 +62,15 @@ struct AttackOutcome {
   std::string note;        ///< why detection could not run (empty when it ran)
 };
 
-/// Applies every attack of standard_attacks(seed) to `marked`, detects the
+/// The simplification step of the attacks run_attacks makes: a copy of
+/// `mesh` simplified by msdm::simplify (control/simplify.h) in quadric order
+/// (CollapseOrder::quadric) to `target_vertices`, with no budget (the
+/// metric engine does not run). It stops above the target only when no legal
+/// collapse is left (boundary vertices and vertices on the bounding box are
+/// kept). Throws msdm::Error as simplify().
+Mesh simplify_attack_step(const Mesh& mesh, std::size_t target_vertices);
+
+/// Applies every attack of standard_attacks(seed, simplify_attack_step) to `marked`, detects the
 /// N = payload.size() bit mark with `key` and scores the attacked mesh with
 /// `scorer` (built on `marked`: score() when the attack keeps the
 /// connectivity, score_any() otherwise; the reordered mesh is scored with its

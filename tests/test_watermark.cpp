@@ -1,8 +1,10 @@
 // The vertex-norm watermark of Cho, Prost and Jung (2007, method I), its
 // strength search and attacks, and the `msdm watermark` command line.
 #include "algorithms/attacks.h"
+#include "algorithms/decimate.h"
 #include "algorithms/watermark.h"
 #include "control/mesh_score.h"
+#include "control/simplify.h"
 #include "control/strength_search.h"
 #include "metric/mesh_io.h"
 #include "metric/msdm.h"
@@ -228,7 +230,18 @@ TEST_CASE("attacks: distortionless ones keep the mark, the list and its scores")
     if (r.name == "quantization" && r.parameter >= 11) CHECK(r.ber == 0.0);
     if (r.name == "simplification") {
       CHECK(r.metric == "msdm_projected");
-      CHECK(r.vertices <= std::size_t(std::llround(r.parameter * double(m.n_vertices()))) + 1);
+      // msdm::simplify removes one vertex per collapse and stops at the
+      // target; this closed sphere never runs out of legal collapses, so the
+      // count is exact (no +-1).
+      CHECK(r.vertices == std::size_t(std::llround(r.parameter * double(m.n_vertices()))));
+      // The detection ran and gave a rate: the one detecting the step's own
+      // output gives (recomputed independently of run_attacks).
+      CHECK(r.note.empty());
+      const Mesh simplified = simplify_attack_step(m, r.vertices);
+      CHECK(simplified.n_vertices() == r.vertices);
+      CHECK(r.ber == bit_error_rate(detect_watermark(simplified, "attacks", payload.size()).payload, payload));
+      CHECK(r.ber >= 0.0);
+      CHECK(r.ber <= 1.0);
     }
     if (r.name == "reordering") CHECK(r.value < 1e-6);  // the same surface
   }
@@ -239,6 +252,42 @@ TEST_CASE("attacks: distortionless ones keep the mark, the list and its scores")
   // Noise of growing amplitude: growing scores.
   CHECK(rows[0].value < rows[1].value);
   CHECK(rows[1].value < rows[2].value);
+}
+
+TEST_CASE("attacks: the simplification step is injectable; run_attacks' is msdm::simplify in quadric order") {
+  const Mesh m = bumpy();
+  const std::size_t n = m.n_vertices();
+  std::vector<std::size_t> asked;
+  const Mesh marker = test::make_sphere(0.5, 1);  // what the injected step returns
+  auto step = [&](const Mesh& in, std::size_t target) {
+    CHECK(in.n_vertices() == n);
+    asked.push_back(target);
+    return marker;
+  };
+  for (const Attack& a : standard_attacks(1, step))
+    if (a.name == "simplification") CHECK(a.apply(m).n_vertices() == marker.n_vertices());
+  REQUIRE(asked.size() == 2);
+  CHECK(asked[0] == std::size_t(std::llround(0.5 * double(n))));
+  CHECK(asked[1] == std::size_t(std::llround(0.25 * double(n))));
+  // simplify_attack_step is simplify() in quadric order to the target: the
+  // same vertices, to the last bit.
+  SimplifyOptions o;
+  o.order = CollapseOrder::quadric;
+  o.target_vertices = n / 3;
+  Mesh direct = m;
+  simplify(m, direct, o);
+  const Mesh stepped = simplify_attack_step(m, n / 3);
+  REQUIRE(stepped.n_vertices() == n / 3);
+  REQUIRE(direct.n_vertices() == n / 3);
+  bool same = stepped.n_faces() == direct.n_faces();
+  for (std::size_t i = 0; same && i < n / 3; ++i)
+    same = stepped.point(stepped.vertex_handle(unsigned(i))) == direct.point(direct.vertex_handle(unsigned(i)));
+  CHECK(same);
+  // The default step (no injection) is OpenMesh's decimation.
+  Mesh decimated = m;
+  decimate_quadric(decimated, n / 2);
+  for (const Attack& a : standard_attacks(1))
+    if (a.name == "simplification" && a.parameter == 0.5) CHECK(a.apply(m).n_vertices() == decimated.n_vertices());
 }
 
 TEST_CASE("msdm watermark: embed, detect and attack JSON contracts") {

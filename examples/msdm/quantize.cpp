@@ -1,8 +1,11 @@
 // msdm quantize IN OUT: uniform position quantization with the fewest bits
-// that keep the mesh within a perceptual budget (or a given bit depth).
+// that keep the mesh within a perceptual budget (or a given bit depth); with
+// --adaptive, octree cells with their own bit depths (control/adaptive_bit_search.h).
 #include "commands.h"
 
+#include "algorithms/adaptive_quantize.h"
 #include "algorithms/quantize.h"
+#include "control/adaptive_bit_search.h"
 #include "control/bit_search.h"
 #include "control/mesh_score.h"
 #include "metric/mesh_io.h"
@@ -12,6 +15,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <map>
 #include <memory>
 
 namespace msdm::tool {
@@ -25,12 +29,17 @@ struct QuantizeOptions {
   int min_bits = 4, max_bits = 24;
   int threads = 0;
   bool json = false;
+  bool adaptive = false;
+  int octree_depth = 2;
+  std::size_t leaf_vertices = 64;
+  std::string cell_order = "ratio";
 };
 
 int run_quantize(const QuantizeOptions& o) {
   set_threads(o.threads);
   check_budget(o.budget, o.bits != 0, "quantize", "--bits");
   if (o.min_bits > o.max_bits) throw UsageError("--min-bits must not exceed --max-bits");
+  if (o.adaptive && o.bits != 0) throw UsageError("--adaptive searches the bits: give a budget, not --bits");
   ensure_not_input(o.output, {o.input});
 
   const bool search = o.bits == 0;
@@ -44,11 +53,21 @@ int run_quantize(const QuantizeOptions& o) {
   double value = 0.0;
   std::vector<std::pair<int, double>> curve;
   bool monotone = true;
+  BitSearchOptions so;
+  so.min_bits = o.min_bits;
+  so.max_bits = o.max_bits;
+  AdaptiveSearchResult ad;
+  if (o.adaptive) {
+    AdaptiveSearchOptions ao;
+    ao.uniform = so;
+    ao.octree.max_depth = o.octree_depth;
+    ao.octree.leaf_vertices = o.leaf_vertices;
+    ao.threads = o.threads;
+    ao.order = o.cell_order == "vertices" ? CellOrder::most_vertices : CellOrder::best_ratio;
+    ad = search_adaptive_bits(mesh, scorer, budget.value, ao);
+  }
   if (search) {
-    BitSearchOptions so;
-    so.min_bits = o.min_bits;
-    so.max_bits = o.max_bits;
-    const BitSearchResult r = search_bits(mesh, score, budget.value, so);
+    const BitSearchResult r = o.adaptive ? ad.uniform : search_bits(mesh, score, budget.value, so);
     if (!r.found)
       throw Error(fmt::format("{}: no bit depth up to {} keeps {} within {:.6g} ({} bits: {:.6g})", o.input,
                               o.max_bits, score_metric_name(budget.metric), budget.value, r.curve.back().first,
@@ -64,7 +83,7 @@ int run_quantize(const QuantizeOptions& o) {
     value = score(out);
     curve.emplace_back(bits, value);
   }
-  save_mesh(o.output, out);
+  save_mesh(o.output, o.adaptive ? ad.quantized : out);
 
   const double maxdim = scorer.reference().maxdim();
   if (o.json) {
@@ -87,6 +106,45 @@ int run_quantize(const QuantizeOptions& o) {
     j["vertices"] = out.n_vertices();
     j["input"] = o.input;
     j["output"] = o.output;
+    if (o.adaptive) {
+      // The mesh written to OUT; the fields above describe uniform
+      // quantization at the same budget.
+      nlohmann::ordered_json a;
+      a["value"] = ad.value;
+      a["total_bits"] = ad.bits.total();
+      a["payload_bits"] = ad.bits.payload;
+      a["header_bits"] = ad.bits.header();
+      a["uniform_bits"] = ad.uniform_bits;
+      a["bits_per_vertex"] = double(ad.bits.total()) / double(mesh.n_vertices());
+      a["uniform_bits_per_vertex"] = double(ad.uniform_bits) / double(mesh.n_vertices());
+      a["saved_fraction"] = 1.0 - double(ad.bits.total()) / double(ad.uniform_bits);
+      a["max_error"] = ad.report.max_error;
+      a["rms_error"] = ad.report.rms_error;
+      a["max_coordinate_error"] = ad.report.max_coordinate_error;
+      a["octree_depth"] = o.octree_depth;
+      a["leaf_vertices"] = o.leaf_vertices;
+      a["nodes"] = ad.tree.nodes;
+      a["leaves"] = ad.tree.leaves.size();
+      a["cell_order"] = o.cell_order;
+      a["incremental"] = ad.incremental;
+      a["trials"] = ad.trials;
+      a["probes"] = ad.probes;
+      a["kept"] = ad.kept;
+      a["undone"] = ad.undone;
+      a["passes"] = ad.passes;
+      a["uniform_seconds"] = ad.uniform_seconds;
+      a["seconds"] = ad.seconds;
+      a["cells"] = nlohmann::ordered_json::array();
+      for (std::size_t i = 0; i < ad.tree.leaves.size(); ++i) {
+        const OctreeCell& c = ad.tree.leaves[i];
+        if (c.vertices.empty()) continue;
+        a["cells"].push_back({{"depth", c.depth},
+                              {"index", {c.index[0], c.index[1], c.index[2]}},
+                              {"vertices", c.vertices.size()},
+                              {"bits", ad.leaf_bits[i]}});
+      }
+      j["adaptive"] = a;
+    }
     std::cout << j.dump() << "\n";
   } else {
     std::cout << fmt::format("input            {}  ({} vertices, maxdim {:.6g})\n", o.input, out.n_vertices(), maxdim);
@@ -100,6 +158,24 @@ int run_quantize(const QuantizeOptions& o) {
     std::cout << "curve           ";
     for (const auto& [b, s] : curve) std::cout << fmt::format(" {}:{:.4g}", b, s);
     std::cout << (monotone ? "" : "  (not monotone)") << "\n";
+    if (o.adaptive) {
+      std::map<int, std::size_t> histogram;  // bits -> vertices
+      for (std::size_t i = 0; i < ad.tree.leaves.size(); ++i)
+        if (!ad.tree.leaves[i].vertices.empty()) histogram[ad.leaf_bits[i]] += ad.tree.leaves[i].vertices.size();
+      std::cout << fmt::format("adaptive         {} cells (octree depth <= {}, <= {} vertices per leaf), {} trials, {} kept{}\n",
+                               ad.cells, o.octree_depth, o.leaf_vertices, ad.trials, ad.kept,
+                               ad.incremental ? " (incremental engine)" : "");
+      std::cout << "  bits:vertices ";
+      for (const auto& [b, n] : histogram) std::cout << fmt::format(" {}:{}", b, n);
+      std::cout << "\n";
+      std::cout << fmt::format("  {:<14} {:.6g}\n", score_metric_name(budget.metric), ad.value);
+      std::cout << fmt::format("  total bits     {}  ({:.4g} per vertex; header {})\n", ad.bits.total(),
+                               double(ad.bits.total()) / double(mesh.n_vertices()), ad.bits.header());
+      std::cout << fmt::format("  uniform bits   {}  ({:.4g} per vertex at {} bits): {:+.2f} %\n", ad.uniform_bits,
+                               double(ad.uniform_bits) / double(mesh.n_vertices()), bits,
+                               100.0 * (double(ad.bits.total()) / double(ad.uniform_bits) - 1.0));
+      std::cout << fmt::format("  max error      {:.6g}  (rms {:.6g})\n", ad.report.max_error, ad.report.rms_error);
+    }
     std::cout << "output           " << o.output << "\n";
   }
   return 0;
@@ -117,6 +193,21 @@ std::function<int()> add_quantize(CLI::App& app) {
   add_budget_metric(*c, o->budget, "--bits");
   c->add_option("--min-bits", o->min_bits, "first bit depth of the search (default 4)")->check(CLI::Range(1, max_quantization_bits));
   c->add_option("--max-bits", o->max_bits, "last bit depth of the search (default 24)")->check(CLI::Range(1, max_quantization_bits));
+  CLI::Option* adaptive = c->add_flag("--adaptive", o->adaptive,
+              "octree cells with their own bit depth, lowered from the uniform answer while within the budget; "
+              "OUT gets that mesh, JSON field \"adaptive\"");
+  c->add_option("--octree-depth", o->octree_depth, "with --adaptive: deepest octree level (default 2)")
+      ->check(CLI::Range(0, max_octree_depth))
+      ->needs(adaptive);
+  c->add_option("--leaf-vertices", o->leaf_vertices,
+                "with --adaptive: a cell with at most this many vertices is not split (default 64)")
+      ->check(CLI::NonNegativeNumber)
+      ->needs(adaptive);
+  c->add_option("--cell-order", o->cell_order,
+                "with --adaptive: next cell lowered: ratio (most bits saved per score increase, default) or "
+                "vertices (passes, most vertices first)")
+      ->check(CLI::IsMember({"ratio", "vertices"}))
+      ->needs(adaptive);
   add_threads_json(*c, o->threads, o->json);
   return [o] { return run_quantize(*o); };
 }
