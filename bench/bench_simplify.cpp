@@ -32,7 +32,8 @@
 //   --out DIR         output meshes (default: CACHE/simplify)
 //   --msdm PATH       the msdm tool (default: the one built with this)
 //   --ratios LIST     comma-separated vertex ratios (default 0.25,0.10,0.05)
-//   --methods LIST    of openmesh,meshopt,cgal,ours,ours-quadric (default all)
+//   --methods LIST    of openmesh,meshopt,cgal,ours,ours-quadric,ours-symmetric (default all but
+//                     ours-symmetric)
 //   --speed-runs N    runs of each side in the speed test (default 3; 0: no speed test)
 //   --ours-timeout S  kill a `msdm simplify` run after S seconds (default 600; 0: never); a
 //                     mesh's later (smaller) targets of that order are then skipped
@@ -173,7 +174,8 @@ Args parse(int argc, char** argv) {
   for (double r : a.ratios)
     if (!(r > 0.0 && r < 1.0)) usage("ratios must lie in (0, 1)");
   for (const auto& m : a.methods)
-    if (m != "openmesh" && m != "meshopt" && m != "cgal" && m != "ours" && m != "ours-quadric")
+    if (m != "openmesh" && m != "meshopt" && m != "cgal" && m != "ours" && m != "ours-quadric" &&
+        m != "ours-symmetric")
       usage("unknown method " + m);
   if (a.speed_runs < 0 || a.threads < 0) usage("--speed-runs and --threads must be >= 0");
   if (a.inputs.empty()) usage("name at least one mesh");
@@ -280,6 +282,7 @@ std::string method_label(const std::string& m) {
   if (m == "meshopt") return "meshopt_simplify";
   if (m == "cgal") return "CGAL Garland-Heckbert";
   if (m == "ours") return "ours";
+  if (m == "ours-symmetric") return "ours --symmetric";
   return "ours --order quadric";
 }
 
@@ -339,7 +342,7 @@ int main(int argc, char** argv) {
   ::mkdir(args.cache.c_str(), 0755);
   ::mkdir(args.out.c_str(), 0755);
   auto has = [&](const std::string& m) { return std::find(args.methods.begin(), args.methods.end(), m) != args.methods.end(); };
-  const bool want_ours = has("ours") || has("ours-quadric");
+  const bool want_ours = has("ours") || has("ours-quadric") || has("ours-symmetric");
   if (want_ours && ::access(args.tool.c_str(), X_OK) != 0) usage("cannot run the msdm tool " + args.tool);
 
   std::vector<QualityRow> quality;
@@ -396,10 +399,11 @@ int main(int argc, char** argv) {
                   << std::flush;
         // The tool counts the isolated vertices it keeps (as OpenMesh's decimate_to does): ask it
         // for them on top, so that every method ends with `target` vertices that have faces.
-        if (m == "ours" || m == "ours-quadric")
+        if (m == "ours" || m == "ours-quadric" || m == "ours-symmetric")
           row.attempt = run_ours(args, in.path, out, target + d.stats.isolated,
-                                 m == "ours-quadric" ? std::vector<std::string>{"--order", "quadric"}
-                                                     : std::vector<std::string>{});
+                                 m == "ours-quadric"     ? std::vector<std::string>{"--order", "quadric"}
+                                 : m == "ours-symmetric" ? std::vector<std::string>{"--symmetric"}
+                                                         : std::vector<std::string>{});
         else
           row.attempt = run_peer(m, mesh, target, out);
         if (!row.attempt.available) {
