@@ -283,8 +283,8 @@ Msdm2Score Msdm2Engine::score_after_collapse(Mesh::HalfedgeHandle h) {
   const Mesh::FaceHandle fl = mesh_.face_handle(h), fr = mesh_.face_handle(mesh_.opposite_halfedge_handle(h));
   // Save what the simulated collapse overwrites in D.
   const std::size_t pool = d_.adj_target.size();
-  std::vector<std::pair<int, int>> ranges;
-  ranges.reserve(affected_.size() + 1);
+  std::vector<std::pair<int, int>>& ranges = saved_ranges_;
+  ranges.clear();
   for (int v : affected_) ranges.push_back({d_.adj_begin[v], d_.adj_end[v]});
   ranges.push_back({d_.adj_begin[v0_], d_.adj_end[v0_]});
   const BoundingBox box = d_.bbox;
@@ -301,8 +301,8 @@ Msdm2Score Msdm2Engine::score_after_collapse(Mesh::HalfedgeHandle h) {
   d_.adj_end[v0_] = d_.adj_begin[v0_];
   if (box_may_shrink_) d_.bbox = bounding_box(mesh_, v0_);
   // The faces as the collapse leaves them: v0 read as v1, the edge's two gone.
-  std::vector<std::array<int, 3>> old_triangles;
-  old_triangles.reserve(faces_.size());
+  std::vector<std::array<int, 3>>& old_triangles = saved_triangles_;
+  old_triangles.clear();
   for (int f : faces_) {
     old_triangles.push_back(d_.triangles[f]);
     if (f == fl.idx() || f == fr.idx()) alive_[f] = 0;

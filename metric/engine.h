@@ -12,8 +12,10 @@
 #include "metric/msdm_tracker.h"
 #include "metric/surface.h"
 
+#include <array>
 #include <cstddef>
 #include <memory>
+#include <utility>
 #include <vector>
 
 namespace msdm {
@@ -119,6 +121,8 @@ class Msdm2Engine {
   bool box_may_shrink_ = false;
   std::vector<int> targets_;
   std::vector<double> betas_;
+  std::vector<std::pair<int, int>> saved_ranges_;          // what-if: the rings it overwrites
+  std::vector<std::array<int, 3>> saved_triangles_;        // what-if: the triangles it rewrites
   std::size_t compacted_size_ = 0;  // live halfedges at the last compaction check
 };
 

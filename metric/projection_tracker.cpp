@@ -110,7 +110,8 @@ bool ProjectionTracker::update(const std::vector<int>& faces, std::vector<int>& 
   // The search constants follow the box of the used vertices: a changed face
   // that touched its sides, or now leaves it, may change them.
   bool box_touched = false;
-  std::vector<int> candidates;
+  std::vector<int>& candidates = candidates_;
+  candidates.clear();
   for (int f : faces) {
     Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
     Vec3 hi = -lo;

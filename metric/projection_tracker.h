@@ -73,7 +73,7 @@ class ProjectionTracker {
   std::vector<int> head_, next_, prev_, corner_;
   std::vector<std::uint32_t> stamp_;
   std::uint32_t stamp_id_ = 0;
-  std::vector<int> near_;
+  std::vector<int> near_, candidates_;  // update()'s buffers
 
   struct Journal {
     bool open = false;
