@@ -14,21 +14,12 @@ namespace {
 /// Bounding box of the vertices used by the live triangles (what
 /// closest_point_tolerance measures).
 BoundingBox used_box(const Surface& s, const std::vector<char>& alive) {
-  BoundingBox box;
-  bool first = true;
+  BoxBuilder b;
   for (std::size_t f = 0; f < s.triangles.size(); ++f) {
     if (!alive.empty() && !alive[f]) continue;
-    for (int v : s.triangles[f]) {
-      const Vec3& p = s.points[v];
-      if (first) {
-        box.min = box.max = p;
-        first = false;
-      }
-      box.min = box.min.cwiseMin(p);
-      box.max = box.max.cwiseMax(p);
-    }
+    for (int v : s.triangles[f]) b.add(s.points[v]);
   }
-  return box;
+  return b.box;
 }
 
 bool same_tolerance(const ClosestPointTolerance& a, const ClosestPointTolerance& b) {

@@ -7,31 +7,19 @@
 namespace msdm {
 
 BoundingBox bounding_box(const std::vector<Vec3>& points) {
-  BoundingBox box;
-  if (points.empty()) return box;
-  box.min = box.max = points.front();
-  for (const Vec3& p : points) {
-    box.min = box.min.cwiseMin(p);
-    box.max = box.max.cwiseMax(p);
-  }
-  return box;
+  BoxBuilder b;
+  for (const Vec3& p : points) b.add(p);
+  return b.box;
 }
 
 BoundingBox bounding_box(const Mesh& mesh, int skip) {
-  BoundingBox box;
-  bool first = true;
+  BoxBuilder b;
   for (auto v : mesh.vertices()) {
     if (mesh.status(v).deleted() || v.idx() == skip) continue;
     const auto& q = mesh.point(v);
-    const Vec3 p(q[0], q[1], q[2]);
-    if (first) {
-      box.min = box.max = p;
-      first = false;
-    }
-    box.min = box.min.cwiseMin(p);
-    box.max = box.max.cwiseMax(p);
+    b.add(Vec3(q[0], q[1], q[2]));
   }
-  return box;
+  return b.box;
 }
 
 Vec3 triangle_normal(const Vec3& a, const Vec3& b, const Vec3& c) {

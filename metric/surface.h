@@ -61,6 +61,20 @@ struct Surface {
   static Surface from_mesh(const Mesh& mesh);
 };
 
+/// Grows a box point by point (the first point sets it).
+struct BoxBuilder {
+  BoundingBox box;
+  bool empty = true;
+  void add(const Vec3& p) {
+    if (empty) {
+      box.min = box.max = p;
+      empty = false;
+    }
+    box.min = box.min.cwiseMin(p);
+    box.max = box.max.cwiseMax(p);
+  }
+};
+
 BoundingBox bounding_box(const std::vector<Vec3>& points);
 
 /// Bounding box of the mesh's vertices that are not deleted (isolated ones
