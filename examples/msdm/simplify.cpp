@@ -80,6 +80,10 @@ int run(const SimplifyCli& o) {
                             "can be removed within it (projection ties between coincident vertices; see README); "
                             "no output written",
                             o.input, metric, res.value, budget));
+  if (budget > 0 && res.value > budget)
+    throw Error(fmt::format("simplify: the result re-measured scores {} {:.17g}, over the budget {:g}, after {} "
+                            "runs; no output written",
+                            metric, res.value, budget, res.runs));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   save_mesh(o.output, mesh);
 
