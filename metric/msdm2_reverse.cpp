@@ -182,7 +182,6 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
 
   std::vector<int>& touched = m.touched;
   touched.clear();
-  const int nr = int(r.vertex_count());
   for (int s = 0; s < m.scales; ++s) {
     // D's curvature regions that reach a changed vertex or ring (within h).
     std::vector<int>& k_list = m.list_k;
@@ -244,7 +243,6 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
     samples_ = samples_ - old_samples + new_samples;
     touched.insert(touched.end(), w_list.begin(), w_list.end());
   }
-  (void)nr;
 
   // Combine the scales of every touched window and re-add the blocks.
   std::vector<int>& blocks = m.list_blocks;

@@ -32,7 +32,6 @@ struct MsdmTracker::Impl {
   SurfaceGrid y_grid;      // y's vertices, for the curvature regions
   std::vector<detail::MsdmScratch> scratch;
   std::vector<FloodScratch> curvature_scratch;
-  std::size_t samples = 0;
 
   UniqueList x_unique, y_unique;
   std::vector<int> projected, list_k, list_u, list_w, blocks;
@@ -45,9 +44,7 @@ struct MsdmTracker::Impl {
     std::vector<std::tuple<int, detail::MsdmTerms, double>> terms;  // (v, old terms, old local)
     std::vector<std::tuple<int, double, std::uint32_t, double, std::uint32_t, double, std::uint32_t>> block;
     std::vector<int> centre_moved;
-    double value = 0.0;
     MsdmResult res;  // moments, windows, samples (local restored per vertex)
-    std::size_t samples = 0;
     // A full recompute during the trial.
     std::vector<double> ky_all, local_all;
     std::vector<detail::MsdmTerms> terms_all;
@@ -120,8 +117,8 @@ void MsdmTracker::full_evaluation() {
       res_.local[v] = detail::lmsdm(m.terms[v], m.opt.weights);
     }
   }
-  m.samples = 0;
-  for (int v = 0; v < nv; ++v) m.samples += m.terms[v].samples;
+  res_.samples = 0;
+  for (int v = 0; v < nv; ++v) res_.samples += m.terms[v].samples;
   m.sum_l.resize(nv);
   m.sum_c.resize(nv);
   m.sum_s.resize(nv);
@@ -142,9 +139,7 @@ void MsdmTracker::pool() {
     res_.moment_S /= windows;
   }
   res_.windows = windows;
-  res_.samples = m.samples;
   res_.value = res_.value_with(m.opt.weights);
-  value_ = res_.value;
 }
 
 void MsdmTracker::update(const SurfaceEdit& edit, const std::vector<int>& faces) {
@@ -237,7 +232,7 @@ void MsdmTracker::update(const SurfaceEdit& edit, const std::vector<int>& faces)
     res_.local[v] = detail::lmsdm(m.terms[v], m.opt.weights);
   }
   for (int v : w_list) new_samples += m.terms[v].samples;
-  m.samples = m.samples - old_samples + new_samples;
+  res_.samples = res_.samples - old_samples + new_samples;
 
   std::vector<int>& blocks = m.blocks;
   blocks.clear();
@@ -259,14 +254,12 @@ void MsdmTracker::begin_trial() {
   if (j.open) throw Error("MSDM tracker: a trial is already open");
   j = Impl::Journal{};
   j.open = true;
-  j.value = value_;
   j.res.moment_L = res_.moment_L;
   j.res.moment_C = res_.moment_C;
   j.res.moment_S = res_.moment_S;
   j.res.windows = res_.windows;
   j.res.samples = res_.samples;
   j.res.value = res_.value;
-  j.samples = m.samples;
   m.y_grid.forget();
   m.proj->begin_trial();
 }
@@ -301,14 +294,12 @@ void MsdmTracker::rollback() {
     // The projections are restored: put their centres back.
     for (int v : j.centre_moved) m.refile_centre(v);
   }
-  value_ = j.value;
   res_.moment_L = j.res.moment_L;
   res_.moment_C = j.res.moment_C;
   res_.moment_S = j.res.moment_S;
   res_.windows = j.res.windows;
   res_.samples = j.res.samples;
   res_.value = j.res.value;
-  m.samples = j.samples;
   j = Impl::Journal{};
 }
 

@@ -32,7 +32,7 @@ class MsdmTracker {
   void begin_trial();
   void rollback();
 
-  double value() const { return value_; }
+  double value() const { return res_.value; }
   /// Current moments, local values (per reference vertex), windows, samples.
   const MsdmResult& result() const { return res_; }
 
@@ -41,7 +41,6 @@ class MsdmTracker {
   void pool();
   struct Impl;
   std::unique_ptr<Impl> impl_;
-  double value_ = 0.0;
   MsdmResult res_;
 };
 
