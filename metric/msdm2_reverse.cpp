@@ -48,8 +48,7 @@ struct Msdm2ReverseTracker::Impl {
     std::vector<std::tuple<int, int, WindowVertex>> window_vertex;  // (scale, v of R, old)
     std::vector<std::tuple<int, int, double>> kd;                   // (scale, u of D, old)
     std::vector<std::tuple<int, int, double, std::uint32_t>> scale_local;
-    std::vector<std::pair<int, double>> local;
-    std::vector<std::tuple<int, double, std::uint32_t>> block;
+    PoolJournal pool;  // local values and blocks
     double value = 0, pooled = 0;
     std::size_t counted = 0, samples = 0;
     // A full recompute during the trial: the whole old state.
@@ -245,20 +244,9 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
   }
 
   // Combine the scales of every touched window and re-add the blocks.
-  std::vector<int>& blocks = m.list_blocks;
-  ru.start(r.vertex_count(), blocks);  // stamps only: blocks are listed below
-  for (int v : touched) {
-    if (!ru.mark(v)) continue;
-    if (j.open) j.local.push_back({v, local_[v]});
-    local_[v] = combine_scales(v);
-    blocks.push_back(BlockedSum::block_of(v));
-  }
-  std::sort(blocks.begin(), blocks.end());
-  blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
-  for (int b : blocks) {
-    if (j.open) j.block.emplace_back(b, m.pooled.block_sum(b), m.pooled.block_count(b));
-    m.pooled.set_block(b, local_, [&](int v) { return !r.isolated(v); });
-  }
+  recombine(touched, r.vertex_count(), ru, m.list_blocks, local_, m.pooled,
+            [&](int v) { return combine_scales(v); }, [&](int v) { return !r.isolated(v); },
+            j.open ? &j.pool : nullptr);
   m.pooled.total(pooled_sum_, counted_, value_);
 }
 
@@ -298,9 +286,7 @@ void Msdm2ReverseTracker::rollback() {
       m.scale_local[std::get<0>(*it)][std::get<1>(*it)] = std::get<2>(*it);
       m.scale_samples[std::get<0>(*it)][std::get<1>(*it)] = std::get<3>(*it);
     }
-    for (auto it = j.local.rbegin(); it != j.local.rend(); ++it) local_[it->first] = it->second;
-    for (auto it = j.block.rbegin(); it != j.block.rend(); ++it)
-      m.pooled.restore(std::get<0>(*it), std::get<1>(*it), std::get<2>(*it));
+    j.pool.undo(local_, m.pooled);
     m.d_grid.undo(m.d);
   }
   value_ = j.value;

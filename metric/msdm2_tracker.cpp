@@ -47,8 +47,7 @@ struct Msdm2Tracker::Impl {
     std::vector<std::tuple<int, int, WindowVertex>> window_vertex;  // (scale, v, old)
     std::vector<std::pair<int, int>> face;                            // (v, old)
     std::vector<std::tuple<int, int, double, std::uint32_t>> scale_local;
-    std::vector<std::pair<int, double>> local;
-    std::vector<std::tuple<int, double, std::uint32_t>> block;
+    PoolJournal pool;  // local values and blocks
     double value = 0, pooled = 0;
     std::size_t counted = 0, samples = 0;
     bool full = false;  // a full recompute happened: the copies below hold the state
@@ -294,21 +293,9 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
   // Combine the scales of every touched vertex and re-add the blocks.
   for (int v : edit.removed) touched.push_back(v);
   for (int v : edit.rewired) touched.push_back(v);
-  std::vector<int>& blocks = m.list_blocks;
-  u.start(d.vertex_count(), blocks);  // stamps only: blocks are listed below
-  for (int v : touched) {
-    if (!u.mark(v)) continue;
-    const double value = combine_scales(v);
-    if (j.open) j.local.push_back({v, local_[v]});
-    local_[v] = value;
-    blocks.push_back(BlockedSum::block_of(v));
-  }
-  std::sort(blocks.begin(), blocks.end());
-  blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
-  for (int b : blocks) {
-    if (j.open) j.block.emplace_back(b, m.pooled.block_sum(b), m.pooled.block_count(b));
-    m.pooled.set_block(b, local_, [&](int v) { return !d.isolated(v); });
-  }
+  recombine(touched, d.vertex_count(), u, m.list_blocks, local_, m.pooled,
+            [&](int v) { return combine_scales(v); }, [&](int v) { return !d.isolated(v); },
+            j.open ? &j.pool : nullptr);
   m.pooled.total(pooled_sum_, counted_, value_);
 }
 
@@ -350,9 +337,7 @@ void Msdm2Tracker::rollback() {
       m.scale_local[std::get<0>(*it)][std::get<1>(*it)] = std::get<2>(*it);
       m.scale_samples[std::get<0>(*it)][std::get<1>(*it)] = std::get<3>(*it);
     }
-    for (auto it = j.local.rbegin(); it != j.local.rend(); ++it) local_[it->first] = it->second;
-    for (auto it = j.block.rbegin(); it != j.block.rend(); ++it)
-      m.pooled.restore(std::get<0>(*it), std::get<1>(*it), std::get<2>(*it));
+    j.pool.undo(local_, m.pooled);
     m.grid.undo(m.d);  // the caller restored D's points before rolling back
   }
   value_ = j.value;

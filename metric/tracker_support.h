@@ -6,12 +6,14 @@
 #include "metric/curvature.h"
 #include "metric/flood.h"
 #include "metric/msdm2_tracker.h"
+#include "metric/pooled_sum.h"
 #include "metric/vertex_grid.h"
 
 #include <omp.h>
 
 #include <algorithm>
 #include <cstdint>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -116,5 +118,40 @@ class SurfaceGrid {
   std::vector<std::pair<int, Vec3>> moved_;
   std::vector<int> removed_;
 };
+
+/// What recombine() overwrote during a trial: old local values and blocks.
+struct PoolJournal {
+  std::vector<std::pair<int, double>> local;
+  std::vector<std::tuple<int, double, std::uint32_t>> block;
+  /// Restores them (newest first).
+  void undo(std::vector<double>& locals, BlockedSum& pooled) const {
+    for (auto it = local.rbegin(); it != local.rend(); ++it) locals[it->first] = it->second;
+    for (auto it = block.rbegin(); it != block.rend(); ++it)
+      pooled.restore(std::get<0>(*it), std::get<1>(*it), std::get<2>(*it));
+  }
+};
+
+/// Sets locals[v] = combine(v) for every vertex of `touched` (each once;
+/// `unique` over `n` vertices) and re-adds the pooled sum of local^3 of the
+/// blocks they fall in (`counted(v)`: v is pooled); `blocks` is a buffer.
+/// Records what it overwrites in *journal when given.
+template <class Combine, class Counted>
+void recombine(const std::vector<int>& touched, std::size_t n, UniqueList& unique, std::vector<int>& blocks,
+               std::vector<double>& locals, BlockedSum& pooled, Combine&& combine, Counted&& counted,
+               PoolJournal* journal) {
+  unique.start(n, blocks);  // stamps only: blocks are listed below
+  for (int v : touched) {
+    if (!unique.mark(v)) continue;
+    if (journal) journal->local.push_back({v, locals[v]});
+    locals[v] = combine(v);
+    blocks.push_back(BlockedSum::block_of(v));
+  }
+  std::sort(blocks.begin(), blocks.end());
+  blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
+  for (int b : blocks) {
+    if (journal) journal->block.emplace_back(b, pooled.block_sum(b), pooled.block_count(b));
+    pooled.set_block(b, locals, counted);
+  }
+}
 
 }  // namespace msdm
