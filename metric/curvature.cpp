@@ -1,7 +1,10 @@
 #include "metric/curvature.h"
 
+#include "metric/mesh.h"
+
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cfloat>
 #include <cmath>
 
@@ -15,10 +18,11 @@ struct Clip {
   double t;
   bool clipped;
 };
-inline Clip clip_to_sphere(double r2, const Vec3& w, const Vec3& e) {
+/// `dq` is |w + e|^2, |q - o|^2 as the flood computes it.
+inline Clip clip_to_sphere(double r2, const Vec3& w, const Vec3& e, double dq) {
   // q well inside the sphere: the larger root is certainly >= 1 (see
   // msdm2.cpp's window clip), no need to solve the quadratic.
-  if ((w + e).squaredNorm() < r2 * (1.0 - 1e-9)) return {1.0, false};
+  if (dq < r2 * (1.0 - 1e-9)) return {1.0, false};
   const double a = e.dot(e);
   if (a < DBL_EPSILON) return {1.0, false};
   const double b = 2.0 * e.dot(w);
@@ -30,28 +34,8 @@ inline Clip clip_to_sphere(double r2, const Vec3& w, const Vec3& e) {
   return {t, true};
 }
 
-}  // namespace
-
-PrincipalCurvatures vertex_curvature(const Surface& s, int o, double r, FloodScratch& scratch) {
-  if (s.isolated(o)) return {};
-  const double r2 = r * r;
-  Eigen::Matrix3d tensor = Eigen::Matrix3d::Zero();
-  flood_outward(s, o, scratch, [&](FloodWalk& walk, int, int k, int q, const Vec3& e, const Vec3& w) {
-    const Clip clip = clip_to_sphere(r2, w, e);
-    const double beta = s.adj_beta[k];
-    if (beta != 0.0) {
-      // Step 3: add (beta / |e|) e e^T for the clipped e. beta was computed
-      // with the unclipped e; a clip factor t scales (n1 x n2) . e / |e| by
-      // sign(t).
-      const Vec3 ec = clip.t * e;
-      const double len = ec.norm();
-      if (len > 0.0) {
-        const double b = (clip.t < 0.0 ? -beta : beta) / len;
-        tensor.noalias() += b * (ec * ec.transpose());
-      }
-    }
-    if (!clip.clipped) walk.visit(q);  // step 4
-  });
+/// Steps 5-6: the principal curvatures of a region's tensor.
+PrincipalCurvatures principal_from_tensor(Eigen::Matrix3d tensor, double r) {
   tensor /= M_PI * r * r;  // step 5
 
   // Step 6: eigenvalues sorted by decreasing absolute value.
@@ -87,6 +71,57 @@ PrincipalCurvatures vertex_curvature(const Surface& s, int o, double r, FloodScr
   return c;
 }
 
+}  // namespace
+
+void vertex_curvatures(const Surface& s, int o, const double* r, int count, FloodScratch& scratch,
+                       PrincipalCurvatures* out) {
+  for (int j0 = 0; j0 < count; j0 += kFloodRegions) {  // at most kFloodRegions radii per walk
+    const int m = std::min(kFloodRegions, count - j0);
+    if (s.isolated(o)) {
+      for (int j = 0; j < m; ++j) out[j0 + j] = {};
+      continue;
+    }
+    double r2[kFloodRegions];
+    Eigen::Matrix3d tensor[kFloodRegions];
+    for (int j = 0; j < m; ++j) {
+      r2[j] = r[j0 + j] * r[j0 + j];
+      tensor[j].setZero();
+    }
+    // The regions of the radii are nested: one walk serves them all.
+    flood_nested(
+        s, o, (1u << m) - 1, scratch, [&s](int i) -> const Vec3& { return s.points[i]; },
+        [&](int, int k, int, const Vec3& e, const Vec3& w, unsigned bits, unsigned) {
+          const double dq = (w + e).squaredNorm();
+          const double beta = s.adj_beta[k];
+          unsigned enter = 0;
+          for (unsigned b = bits; b != 0; b &= b - 1) {
+            const int j = __builtin_ctz(b);
+            const Clip clip = clip_to_sphere(r2[j], w, e, dq);
+            if (beta != 0.0) {
+              // Step 3: add (beta / |e|) e e^T for the clipped e. beta was
+              // computed with the unclipped e; a clip factor t scales
+              // (n1 x n2) . e / |e| by sign(t).
+              const Vec3 ec = clip.t * e;
+              const double len = ec.norm();
+              if (len > 0.0) {
+                const double f = (clip.t < 0.0 ? -beta : beta) / len;
+                tensor[j].noalias() += f * (ec * ec.transpose());
+              }
+            }
+            if (!clip.clipped) enter |= 1u << j;  // step 4
+          }
+          return enter;
+        });
+    for (int j = 0; j < m; ++j) out[j0 + j] = principal_from_tensor(tensor[j], r[j0 + j]);
+  }
+}
+
+PrincipalCurvatures vertex_curvature(const Surface& s, int o, double r, FloodScratch& scratch) {
+  PrincipalCurvatures c;
+  vertex_curvatures(s, o, &r, 1, scratch, &c);
+  return c;
+}
+
 std::vector<PrincipalCurvatures> principal_curvatures(const Surface& s, double r, int threads) {
   const int n = int(s.vertex_count());
   std::vector<PrincipalCurvatures> out(n);
@@ -103,6 +138,27 @@ std::vector<double> curvature_field(const Surface& s, double r, double maxdim, i
   const std::vector<PrincipalCurvatures> c = principal_curvatures(s, r, threads);
   std::vector<double> out(c.size());
   for (std::size_t v = 0; v < c.size(); ++v) out[v] = curvature_scalar(c[v], maxdim);
+  return out;
+}
+
+std::vector<double> curvature_fields(const Surface& s, const std::vector<double>& radii, double maxdim,
+                                     int threads) {
+  const int count = int(radii.size());
+  for (int j = 1; j < count; ++j)
+    if (!(radii[j] > radii[j - 1])) throw Error("curvature_fields: the radii must increase");
+  const int n = int(s.vertex_count());
+  std::vector<double> out(std::size_t(n) * count);
+  if (count == 0) return out;
+#pragma omp parallel num_threads(resolve_threads(threads))
+  {
+    FloodScratch scratch;
+    std::vector<PrincipalCurvatures> c(count);
+#pragma omp for schedule(dynamic, 512)
+    for (int v = 0; v < n; ++v) {
+      vertex_curvatures(s, v, radii.data(), count, scratch, c.data());
+      for (int j = 0; j < count; ++j) out[std::size_t(v) * count + j] = curvature_scalar(c[j], maxdim);
+    }
+  }
   return out;
 }
 

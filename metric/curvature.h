@@ -20,6 +20,12 @@ struct PrincipalCurvatures {
 /// 1-6). An isolated vertex gets 0.
 PrincipalCurvatures vertex_curvature(const Surface& s, int o, double r, FloodScratch& scratch);
 
+/// vertex_curvature of o for the radii r[0] < ... < r[count - 1], in one walk
+/// per kFloodRegions radii (their regions are nested, flood_nested): out[j] is
+/// bit for bit vertex_curvature(s, o, r[j]).
+void vertex_curvatures(const Surface& s, int o, const double* r, int count, FloodScratch& scratch,
+                       PrincipalCurvatures* out);
+
 /// vertex_curvature for every vertex, in parallel (threads <= 0: all cores).
 std::vector<PrincipalCurvatures> principal_curvatures(const Surface& s, double r, int threads = 0);
 
@@ -32,5 +38,11 @@ inline double curvature_scalar(const PrincipalCurvatures& c, double maxdim) {
 
 /// k(v) for every vertex with region radius r.
 std::vector<double> curvature_field(const Surface& s, double r, double maxdim, int threads = 0);
+
+/// curvature_field for increasing radii at once (vertex_curvatures), the same
+/// values bit for bit: out[v * radii.size() + j] is k(v) with radius radii[j].
+/// Throws Error unless the radii increase.
+std::vector<double> curvature_fields(const Surface& s, const std::vector<double>& radii, double maxdim,
+                                     int threads = 0);
 
 }  // namespace msdm

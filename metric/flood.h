@@ -39,54 +39,111 @@ class VisitedSet {
 };
 
 /// Per-thread scratch of a flood; reused from walk to walk (no allocation once
-/// warm).
+/// warm). A vertex's mark holds the walk's stamp and the regions that reached
+/// it, so that nothing needs clearing between walks.
 struct FloodScratch {
-  VisitedSet visited;
-  std::vector<int> stack;
-};
+  std::vector<std::uint32_t> mark;              // (stamp << 8) | regions that reached the vertex
+  std::uint32_t stamp = 0;
+  std::vector<std::pair<int, unsigned>> stack;  // (vertex, regions it brings to its edges)
 
-/// Handle given to the edge callback: `visit(q)` marks q and queues it, and
-/// says whether q was new.
-class FloodWalk {
- public:
-  FloodWalk(FloodScratch& scratch) : s_(scratch) {}
-  bool visit(int q) {
-    if (!s_.visited.insert(q)) return false;
-    s_.stack.push_back(q);
-    return true;
+  /// Starts a walk over n vertices; returns its tag (stamp << 8).
+  std::uint32_t begin(std::size_t n) {
+    if (mark.size() != n) {
+      mark.assign(n, 0u);
+      stamp = 0;
+    }
+    if (++stamp == (1u << 24)) {
+      std::fill(mark.begin(), mark.end(), 0u);
+      stamp = 1;
+    }
+    stack.clear();
+    return stamp << 8;
   }
-  bool visited(int q) const { return s_.visited.contains(q); }
-
- private:
-  FloodScratch& s_;
 };
 
-/// Calls edge(walk, p, k, q, e, w) for every edge p -> q (k its index in the
-/// surface's adjacency, e = q - p, w = p - centre) that points away from `centre`, over the
-/// vertices the callback chose to visit. Depth-first, like the reference
-/// implementation. `pos(i)` gives the position of vertex i (the caller may
-/// keep positions in a layout of its own, next to the data it reads).
+/// At most this many nested regions share one walk (a byte of the mark).
+constexpr int kFloodRegions = 8;
+
+/// The outward flood of several nested regions at once (SPEC: the curvature
+/// regions of the scales, the windows of the scales, each a sphere around the
+/// centre, the larger containing the smaller). Region j alone is the walk
+/// that visits the vertices the callback lets it enter; together, the walk
+/// carries per vertex the set of regions that reached it and presents every
+/// edge p -> q once, with `bits`, the regions that reached p (and look at the
+/// edge), and `reached`, those that already reached q. The callback returns
+/// the regions (a subset of `bits`) that enter q; q is then marked and queued
+/// for those not in `reached`.
+///
+/// Restricted to one region, the stack's pushes and pops are exactly those of
+/// that region's own depth-first walk, in the same order (an entry without
+/// region j only ever queues entries without it), so each region sees its
+/// edges in the order of its own walk: the same sums in the same order, bit
+/// for bit. `all` has at most kFloodRegions bits.
+///
+/// edge(p, k, q, e, w, bits, reached): k is the edge's index in the surface's
+/// adjacency, e = q - p, w = p - centre. Only edges that point away from the
+/// centre (p == centre, or e . w > 0) are presented. Depth-first, like the
+/// reference implementation. `pos(i)` gives vertex i's position (the caller
+/// may keep positions in a layout of its own, next to the data it reads).
 template <class PosFn, class EdgeFn>
-void flood_outward(const Surface& s, int centre, FloodScratch& scratch, PosFn&& pos, EdgeFn&& edge) {
-  scratch.visited.reset(s.vertex_count());
-  scratch.stack.clear();
-  FloodWalk walk(scratch);
-  walk.visit(centre);
+void flood_nested(const Surface& s, int centre, unsigned all, FloodScratch& scratch, PosFn&& pos, EdgeFn&& edge) {
+  const std::uint32_t tag = scratch.begin(s.vertex_count());
+  std::uint32_t* mark = scratch.mark.data();
+  auto& stack = scratch.stack;
+  mark[centre] = tag | all;
+  stack.push_back({centre, all});
   const Vec3 o = pos(centre);
   const int* adj_begin = s.adj_begin.data();
   const int* adj_end = s.adj_end.data();
   const int* adj_target = s.adj_target.data();
-  while (!scratch.stack.empty()) {
-    const int p = scratch.stack.back();
-    scratch.stack.pop_back();
+  while (!stack.empty()) {
+    const int p = stack.back().first;
+    const unsigned bits = stack.back().second;
+    stack.pop_back();
     const Vec3 pp = pos(p);
     const Vec3 w = pp - o;
     for (int k = adj_begin[p], end = adj_end[p]; k < end; ++k) {
       const int q = adj_target[k];
       const Vec3 e = pos(q) - pp;
-      if (p == centre || e.dot(w) > 0.0) edge(walk, p, k, q, e, w);
+      if (!(p == centre || e.dot(w) > 0.0)) continue;
+      const std::uint32_t mq = mark[q];
+      const unsigned reached = (mq & ~0xffu) == tag ? (mq & 0xffu) : 0u;
+      const unsigned fresh = unsigned(edge(p, k, q, e, w, bits, reached)) & ~reached;
+      if (fresh) {
+        mark[q] = tag | reached | fresh;
+        stack.push_back({q, fresh});
+      }
     }
   }
+}
+
+/// Handle given to flood_outward's edge callback: `visit(q)` lets the walk
+/// enter q (the edge's end) and says whether q was new.
+class FloodWalk {
+ public:
+  explicit FloodWalk(bool reached) : reached_(reached) {}
+  bool visit(int) {
+    if (reached_ || enter_) return false;
+    enter_ = true;
+    return true;
+  }
+  bool entered() const { return enter_; }
+
+ private:
+  bool reached_, enter_ = false;
+};
+
+/// The flood of one region: calls edge(walk, p, k, q, e, w) for every edge
+/// p -> q that points away from `centre` (see flood_nested), over the vertices
+/// the callback chose to visit.
+template <class PosFn, class EdgeFn>
+void flood_outward(const Surface& s, int centre, FloodScratch& scratch, PosFn&& pos, EdgeFn&& edge) {
+  flood_nested(s, centre, 1u, scratch, std::forward<PosFn>(pos),
+               [&edge](int p, int k, int q, const Vec3& e, const Vec3& w, unsigned, unsigned reached) {
+                 FloodWalk walk(reached != 0);
+                 edge(walk, p, k, q, e, w);
+                 return walk.entered() ? 1u : 0u;
+               });
 }
 
 /// flood_outward over the surface's own positions.

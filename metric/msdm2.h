@@ -8,6 +8,7 @@
 #include "metric/surface.h"
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 namespace msdm {
@@ -53,32 +54,65 @@ Msdm2Result msdm2(const Surface& reference, const Surface& test, bool symmetric,
 double matched_curvature(const Surface& reference, const std::vector<double>& k_reference, int tri,
                          const Vec3& p, const Vec3& projection, Interpolation mode);
 
-/// What a window reads of one vertex of D, packed in one cache line: its
-/// position and curvature, and its closest point on R and matched curvature.
-struct alignas(64) WindowVertex {
+/// matched_curvature with R's field read as k[v * stride] (a field of several
+/// scales, interleaved).
+double matched_curvature(const Surface& reference, const double* k_reference, int stride, int tri, const Vec3& p,
+                         const Vec3& projection, Interpolation mode);
+
+/// What a window reads of a vertex besides its curvatures: its position on
+/// the surface the windows walk, and its closest point on the other mesh.
+struct WindowPoint {
   Vec3 p;
-  double k1;
   Vec3 proj;
-  double k2;
 };
 
-/// One window sample: curvatures of both sides and their Gaussian weights.
-struct WindowSample {
-  double k1, k2, w1, w2;
+/// The windows' view of the surface W they walk (D forward, R backward): W's
+/// rings, each vertex's point, and per vertex and scale s the curvature of W
+/// and the matched curvature of the other mesh, k[v * 2 scales + 2 s] and
+/// k[v * 2 scales + 2 s + 1]; rw[s], the window radius of scale s, increases
+/// with s.
+struct WindowField {
+  const Surface* rings = nullptr;
+  const WindowPoint* point = nullptr;
+  const double* k = nullptr;
+  int scales = 0;
+  const double* rw = nullptr;
 };
 
-/// Per-thread buffers of one window (reused, no allocation once warm).
+/// The samples of one window, a column per quantity (curvature of W, matched
+/// curvature, their weights). Grows by doubling: no allocation once warm.
+struct WindowSamples {
+  std::vector<double> k1, k2, w1, w2;
+  std::size_t n = 0;
+  void push(double a, double b, double c, double d) {
+    if (n == k1.size()) {
+      const std::size_t m = n < 128 ? 256 : 2 * n;
+      k1.resize(m);
+      k2.resize(m);
+      w1.resize(m);
+      w2.resize(m);
+    }
+    k1[n] = a;
+    k2[n] = b;
+    w1[n] = c;
+    w2[n] = d;
+    ++n;
+  }
+};
+
+/// Per-thread buffers of the windows (reused, no allocation once warm).
 struct Msdm2Scratch {
   FloodScratch flood;
-  std::vector<WindowSample> samples;
+  WindowSamples samples[kFloodRegions];
 };
 
-/// Local score of one scale at vertex v of D (SPEC MSDM2 step 2): the window of
-/// radius rw walked on D, Gaussian weights of sigma rw / 2, and
-/// (L + C + 0.5 S) / 2.5. `data[i]` holds vertex i's position, curvature,
-/// closest point on R and matched curvature. Adds the number of samples to
-/// *samples.
-double msdm2_window(const Surface& degraded, const std::vector<WindowVertex>& data, int v, double rw,
-                    Msdm2Scratch& scratch, std::size_t* samples);
+/// Local scores of vertex v (SPEC MSDM2 step 2) at the scales whose bit is set
+/// in `mask`: for each, the window of radius rw[s] walked on W, Gaussian
+/// weights of sigma rw[s] / 2, and (L + C + 0.5 S) / 2.5, in score[s]; its
+/// number of samples in samples[s]. The windows are nested: one walk serves
+/// kFloodRegions scales (flood_nested), and each scale gets the samples of its
+/// own walk in its own order. v must not be isolated.
+void msdm2_windows(const WindowField& field, int v, std::uint64_t mask, Msdm2Scratch& scratch, double* score,
+                   std::uint32_t* samples);
 
 }  // namespace msdm

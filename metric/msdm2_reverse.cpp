@@ -6,6 +6,7 @@
 #include "metric/projection_tracker.h"
 #include "metric/tracker_support.h"
 #include "metric/vertex_grid.h"
+#include "metric/window_scores.h"
 
 #include <omp.h>
 
@@ -26,36 +27,29 @@ struct Msdm2ReverseTracker::Impl {
   double maxdim = 0.0;
   std::vector<double> h, rw;
 
-  std::unique_ptr<ProjectionTracker> proj;           // R's vertices on D
-  std::vector<std::vector<double>> kd;               // D's curvature field per scale
-  std::vector<std::vector<WindowVertex>> data;       // per scale, per vertex of R
-  std::vector<std::vector<double>> scale_local;
-  std::vector<std::vector<std::uint32_t>> scale_samples;
+  std::unique_ptr<ProjectionTracker> proj;  // R's vertices on D
+  std::vector<double> kd;                   // D's curvature field, kd[u * scales + s]
+  WindowScores windows;                     // R's windows
   BlockedSum pooled;
-  VertexGrid r_grid;  // R's vertices (fixed): which windows read a vertex
+  VertexGrid r_grid;   // R's vertices (fixed): which windows read a vertex
   SurfaceGrid d_grid;  // D's vertices: which curvature regions an edit reaches
-  std::vector<Msdm2Scratch> scratch;
   std::vector<FloodScratch> curvature_scratch;
 
   UniqueList r_unique, d_unique;
-  std::vector<int> projected, list_k, list_q, list_c, list_read, list_w, list_blocks, touched;
+  std::vector<int> projected, moved, list_k, list_q, list_c, list_read, list_w, list_blocks, touched;
+  std::vector<char> is_moved;  // per vertex of R: its projection moved in this update
   std::vector<double> new_k;
   std::vector<Vec3> sources;
 
   struct Journal {
     bool open = false;
     bool full = false;
-    std::vector<std::tuple<int, int, WindowVertex>> window_vertex;  // (scale, v of R, old)
-    std::vector<std::tuple<int, int, double>> kd;                   // (scale, u of D, old)
-    std::vector<std::tuple<int, int, double, std::uint32_t>> scale_local;
-    PoolJournal pool;  // local values and blocks
+    std::vector<std::pair<std::size_t, double>> kd;  // (index, old)
+    PoolJournal pool;                                // local values and blocks
     double value = 0, pooled = 0;
-    std::size_t counted = 0, samples = 0;
+    std::size_t counted = 0;
     // A full recompute during the trial: the whole old state.
-    std::vector<std::vector<double>> kd_all;
-    std::vector<std::vector<WindowVertex>> data_all;
-    std::vector<std::vector<double>> scale_local_all;
-    std::vector<std::vector<std::uint32_t>> scale_samples_all;
+    std::vector<double> kd_all;
     BlockedSum pooled_all;
     std::vector<double> local_all;
   } journal;
@@ -63,13 +57,11 @@ struct Msdm2ReverseTracker::Impl {
   Impl(const Surface& reference, const Surface& degraded, const std::vector<char>& a, const Msdm2Options& o)
       : r(reference), d(degraded), alive(a), opt(o) {}
 
-
-  WindowVertex matched(int s, int q) const {
-    WindowVertex x = data[s][q];
+  /// R's vertex q's matched curvature of D at scale s (SPEC MSDM2 step 2).
+  double matched(int s, int q) const {
     const int f = proj->face(q);
-    x.proj = proj->point(q);
-    x.k2 = f >= 0 ? matched_curvature(d, kd[s], f, x.p, x.proj, opt.interpolation) : 0.0;
-    return x;
+    return f >= 0 ? matched_curvature(d, kd.data() + s, scales, f, r.points[q], proj->point(q), opt.interpolation)
+                  : 0.0;
   }
 };
 
@@ -81,7 +73,6 @@ Msdm2ReverseTracker::Msdm2ReverseTracker(const Surface& reference, const Surface
   if (reference.face_count() == 0 || degraded.face_count() == 0) throw Error("MSDM2: a mesh has no face");
   m.scales = options.scales;
   m.threads = resolve_threads(options.threads);
-  m.scratch.resize(m.threads);
   m.curvature_scratch.resize(m.threads);
   m.maxdim = reference.maxdim();  // SPEC: maxdim is the walked mesh's
   if (!(m.maxdim > 0.0) || !std::isfinite(m.maxdim))
@@ -92,14 +83,12 @@ Msdm2ReverseTracker::Msdm2ReverseTracker(const Surface& reference, const Surface
   }
   m.proj = std::make_unique<ProjectionTracker>(reference.points, degraded, alive, m.threads);
   const int nr = int(reference.vertex_count());
-  m.data.assign(m.scales, std::vector<WindowVertex>(nr));
-  for (int s = 0; s < m.scales; ++s) {
-    const std::vector<double> kr = curvature_field(reference, m.h[s], m.maxdim, m.threads);
-    for (int v = 0; v < nr; ++v) {
-      m.data[s][v].p = reference.points[v];
-      m.data[s][v].k1 = kr[v];
-    }
-  }
+  m.is_moved.assign(nr, 0);
+  m.windows.reset(reference, m.rw, true);
+  const std::vector<double> kr = curvature_fields(reference, m.h, m.maxdim, m.threads);
+  std::vector<double>& k = m.windows.curvatures();
+  for (int v = 0; v < nr; ++v)
+    for (int s = 0; s < m.scales; ++s) k[(std::size_t(v) * m.scales + s) * 2] = kr[std::size_t(v) * m.scales + s];
   std::vector<char> present(nr);
   for (int v = 0; v < nr; ++v) present[v] = !reference.isolated(v);
   m.r_grid.build(reference.points, present, reference.bbox, m.rw[0]);
@@ -112,41 +101,19 @@ void Msdm2ReverseTracker::full_evaluation() {
   Impl& m = *impl_;
   const Surface& r = m.r;
   const int nr = int(r.vertex_count());
-  m.kd.resize(m.scales);
-  m.scale_local.assign(m.scales, std::vector<double>(nr, 0.0));
-  m.scale_samples.assign(m.scales, std::vector<std::uint32_t>(nr, 0));
-  std::size_t samples = 0;
-  for (int s = 0; s < m.scales; ++s) {
-    m.kd[s] = curvature_field(m.d, m.h[s], m.maxdim, m.threads);
-    for (int q = 0; q < nr; ++q) m.data[s][q] = m.matched(s, q);
-    const double rw = m.rw[s];
-#pragma omp parallel num_threads(m.threads) reduction(+ : samples)
-    {
-      Msdm2Scratch& scratch = m.scratch[omp_get_thread_num()];
-#pragma omp for schedule(dynamic, 256)
-      for (int v = 0; v < nr; ++v) {
-        if (r.isolated(v)) continue;
-        std::size_t n = 0;
-        m.scale_local[s][v] = msdm2_window(r, m.data[s], v, rw, scratch, &n);
-        m.scale_samples[s][v] = std::uint32_t(n);
-        samples += n;
-      }
-    }
+  m.kd = curvature_fields(m.d, m.h, m.maxdim, m.threads);
+  WindowScores& win = m.windows;
+  std::vector<WindowPoint>& point = win.points();
+  std::vector<double>& k = win.curvatures();
+  for (int q = 0; q < nr; ++q) {
+    point[q] = {r.points[q], m.proj->point(q)};
+    for (int s = 0; s < m.scales; ++s) k[(std::size_t(q) * m.scales + s) * 2 + 1] = m.matched(s, q);
   }
-  samples_ = samples;
-  local_.assign(nr, 0.0);
-  for (int v = 0; v < nr; ++v) local_[v] = combine_scales(v);
+  win.evaluate_all(m.threads, local_);
+  samples_ = win.samples();
   m.pooled.set_all(local_, [&](int v) { return !r.isolated(v); });
   m.pooled.total(pooled_sum_, counted_, value_);
   m.d_grid.build(m.d, m.h[0]);
-}
-
-double Msdm2ReverseTracker::combine_scales(int v) const {
-  const Impl& m = *impl_;
-  if (m.r.isolated(v)) return 0.0;
-  double sum = m.scale_local[0][v];
-  for (int s = 1; s < m.scales; ++s) sum += m.scale_local[s][v];
-  return sum / m.scales;  // SPEC step 3: mean of the per-scale scores
 }
 
 void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>& faces) {
@@ -154,6 +121,7 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
   const Surface& d = m.d;
   const Surface& r = m.r;
   Impl::Journal& j = m.journal;
+  WindowScores& win = m.windows;
 
   m.d_grid.follow(d, edit, j.open);  // D's vertex grid follows the moves and removals
 
@@ -164,14 +132,24 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
     if (j.open && !j.full) {
       j.full = true;
       j.kd_all = m.kd;
-      j.data_all = m.data;
-      j.scale_local_all = m.scale_local;
-      j.scale_samples_all = m.scale_samples;
+      for (auto it = j.kd.rbegin(); it != j.kd.rend(); ++it) j.kd_all[it->first] = it->second;
       j.pooled_all = m.pooled;
       j.local_all = local_;
+      j.pool.undo(j.local_all, j.pooled_all);
+      win.save_all();
     }
     full_evaluation();
     return;
+  }
+  // The projections that actually moved.
+  std::vector<int>& moved = m.moved;
+  moved.clear();
+  for (int q : projected) {
+    const Vec3 p = m.proj->point(q);
+    if (p == win.point(q).proj) continue;
+    win.set_point(q, {r.points[q], p});
+    moved.push_back(q);
+    m.is_moved[q] = 1;
   }
 
   std::vector<Vec3>& sources = m.sources;
@@ -179,8 +157,6 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
   UniqueList& du = m.d_unique;
   UniqueList& ru = m.r_unique;
 
-  std::vector<int>& touched = m.touched;
-  touched.clear();
   for (int s = 0; s < m.scales; ++s) {
     // D's curvature regions that reach a changed vertex or ring (within h).
     std::vector<int>& k_list = m.list_k;
@@ -197,19 +173,18 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
     for (int q : projected) add_q(q);
     for (int i = 0; i < nk; ++i) {
       const int u = k_list[i];
-      if (m.new_k[i] == m.kd[s][u]) continue;
-      if (j.open) j.kd.emplace_back(s, u, m.kd[s][u]);
-      m.kd[s][u] = m.new_k[i];
+      const std::size_t ui = std::size_t(u) * m.scales + s;
+      if (m.new_k[i] == m.kd[ui]) continue;
+      if (j.open) j.kd.emplace_back(ui, m.kd[ui]);
+      m.kd[ui] = m.new_k[i];
       m.proj->for_each_at_vertex(u, add_q);
     }
     std::vector<int>& c_list = m.list_c;
     c_list.clear();
     for (int q : q_list) {
-      const WindowVertex x = m.matched(s, q);
-      WindowVertex& old = m.data[s][q];
-      if (x.proj == old.proj && x.k2 == old.k2) continue;
-      if (j.open) j.window_vertex.emplace_back(s, q, old);
-      old = x;
+      const double k2 = m.matched(s, q);
+      if (k2 == win.curvature(q, s, 1) && !m.is_moved[q]) continue;
+      win.set_curvature(q, s, 1, k2);
       c_list.push_back(q);
     }
     if (c_list.empty()) continue;
@@ -224,28 +199,18 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
     std::vector<int>& w_list = m.list_w;
     ru.start(r.vertex_count(), w_list);
     for (int q : read) ru.add_near(m.r_grid, r.points[q], m.rw[s] * kQueryReach, r.points);
-    std::size_t old_samples = 0, new_samples = 0;
-    for (int v : w_list) {
-      old_samples += m.scale_samples[s][v];
-      if (j.open) j.scale_local.emplace_back(s, v, m.scale_local[s][v], m.scale_samples[s][v]);
-    }
-    const int nw = int(w_list.size());
-    const double rw = m.rw[s];
-#pragma omp parallel for num_threads(m.threads) schedule(dynamic, 8) if (nw > 512)
-    for (int i = 0; i < nw; ++i) {
-      const int v = w_list[i];
-      std::size_t n = 0;
-      m.scale_local[s][v] = msdm2_window(r, m.data[s], v, rw, m.scratch[omp_get_thread_num()], &n);
-      m.scale_samples[s][v] = std::uint32_t(n);
-    }
-    for (int v : w_list) new_samples += m.scale_samples[s][v];
-    samples_ = samples_ - old_samples + new_samples;
-    touched.insert(touched.end(), w_list.begin(), w_list.end());
+    for (int v : w_list) win.mark(v, s);
   }
+  for (int q : moved) m.is_moved[q] = 0;
 
-  // Combine the scales of every touched window and re-add the blocks.
+  // Every marked window, all its marked scales in one walk; then combine the
+  // scales of every touched window and re-add the blocks.
+  std::vector<int>& touched = m.touched;
+  touched.clear();
+  win.recompute(m.threads, touched);
+  samples_ = win.samples();
   recombine(touched, r.vertex_count(), ru, m.list_blocks, local_, m.pooled,
-            [&](int v) { return combine_scales(v); }, [&](int v) { return !r.isolated(v); },
+            [&](int v) { return win.combine(v); }, [&](int v) { return !r.isolated(v); },
             j.open ? &j.pool : nullptr);
   m.pooled.total(pooled_sum_, counted_, value_);
 }
@@ -259,9 +224,9 @@ void Msdm2ReverseTracker::begin_trial() {
   j.value = value_;
   j.pooled = pooled_sum_;
   j.counted = counted_;
-  j.samples = samples_;
   m.d_grid.forget();
   m.proj->begin_trial();
+  m.windows.begin_trial();
 }
 
 void Msdm2ReverseTracker::rollback() {
@@ -269,30 +234,22 @@ void Msdm2ReverseTracker::rollback() {
   Impl::Journal& j = m.journal;
   if (!j.open) throw Error("MSDM2 tracker: no trial to roll back");
   m.proj->rollback();
+  m.windows.rollback();
   if (j.full) {
     m.kd = std::move(j.kd_all);
-    m.data = std::move(j.data_all);
-    m.scale_local = std::move(j.scale_local_all);
-    m.scale_samples = std::move(j.scale_samples_all);
     m.pooled = std::move(j.pooled_all);
     local_ = std::move(j.local_all);
     m.d_grid.build(m.d, m.h[0]);
     m.d_grid.forget();
   } else {
-    for (auto it = j.window_vertex.rbegin(); it != j.window_vertex.rend(); ++it)
-      m.data[std::get<0>(*it)][std::get<1>(*it)] = std::get<2>(*it);
-    for (auto it = j.kd.rbegin(); it != j.kd.rend(); ++it) m.kd[std::get<0>(*it)][std::get<1>(*it)] = std::get<2>(*it);
-    for (auto it = j.scale_local.rbegin(); it != j.scale_local.rend(); ++it) {
-      m.scale_local[std::get<0>(*it)][std::get<1>(*it)] = std::get<2>(*it);
-      m.scale_samples[std::get<0>(*it)][std::get<1>(*it)] = std::get<3>(*it);
-    }
+    for (auto it = j.kd.rbegin(); it != j.kd.rend(); ++it) m.kd[it->first] = it->second;
     j.pool.undo(local_, m.pooled);
     m.d_grid.undo(m.d);
   }
   value_ = j.value;
   pooled_sum_ = j.pooled;
   counted_ = j.counted;
-  samples_ = j.samples;
+  samples_ = m.windows.samples();
   j = Impl::Journal{};
 }
 

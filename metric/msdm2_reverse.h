@@ -1,7 +1,7 @@
 // The other direction of MSDM2 (SPEC step 4's R -> D): windows walk the fixed
 // reference R, whose vertices are projected on a degraded surface D that
 // changes (simplification, moved vertices). Same formulas as Msdm2Tracker
-// (msdm2_window, matched_curvature, vertex_curvature); the bookkeeping is the
+// (msdm2_windows, matched_curvature, vertex_curvatures; metric/window_scores.h); the bookkeeping is the
 // mirror image: R's windows and curvature never change, D's curvature and
 // the projections of R's vertices on D do.
 #pragma once
@@ -46,7 +46,6 @@ class Msdm2ReverseTracker {
 
  private:
   void full_evaluation();
-  double combine_scales(int v) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
   double value_ = 0.0, pooled_sum_ = 0.0;

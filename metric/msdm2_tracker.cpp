@@ -5,6 +5,7 @@
 #include "metric/pooled_sum.h"
 #include "metric/tracker_support.h"
 #include "metric/vertex_grid.h"
+#include "metric/window_scores.h"
 
 #include <omp.h>
 
@@ -26,14 +27,11 @@ struct Msdm2Tracker::Impl {
   BoundingBox box;  // D's bounding box the radii were derived from
 
   std::unique_ptr<ClosestPointIndex> index;
-  std::vector<int> face;                              // closest face of R per vertex of D
-  std::vector<std::vector<double>> kr;                // R's curvature field per scale (incremental)
-  std::vector<std::vector<WindowVertex>> data;        // per scale (incremental) or one reused buffer
-  std::vector<std::vector<double>> scale_local;       // window score per scale and vertex (incremental)
-  std::vector<std::vector<std::uint32_t>> scale_samples;
+  std::vector<int> face;        // closest face of R per vertex of D
+  std::vector<double> kr;       // R's curvature field, kr[v * scales + s] (incremental)
+  WindowScores windows;         // D's windows
   BlockedSum pooled;
   SurfaceGrid grid;
-  std::vector<Msdm2Scratch> scratch;                  // one per thread
   std::vector<FloodScratch> curvature_scratch;
 
   UniqueList unique;
@@ -41,29 +39,31 @@ struct Msdm2Tracker::Impl {
   std::vector<double> new_k;
   std::vector<Vec3> query_points;
 
-  // Trial journal: old values of everything update() overwrote.
+  // Trial journal: old values of everything update() overwrote (the windows
+  // keep their own).
   struct Journal {
     bool open = false;
-    std::vector<std::tuple<int, int, WindowVertex>> window_vertex;  // (scale, v, old)
-    std::vector<std::pair<int, int>> face;                            // (v, old)
-    std::vector<std::tuple<int, int, double, std::uint32_t>> scale_local;
-    PoolJournal pool;  // local values and blocks
+    std::vector<std::pair<int, int>> face;  // (v, old)
+    PoolJournal pool;                       // local values and blocks
     double value = 0, pooled = 0;
-    std::size_t counted = 0, samples = 0;
+    std::size_t counted = 0;
     bool full = false;  // a full recompute happened: the copies below hold the state
     BoundingBox box;
     std::vector<double> h, rw;
     std::vector<int> face_all;
-    std::vector<std::vector<double>> kr;
-    std::vector<std::vector<WindowVertex>> data;
-    std::vector<std::vector<double>> scale_local_all;
-    std::vector<std::vector<std::uint32_t>> scale_samples_all;
+    std::vector<double> kr;
     BlockedSum pooled_all;
     std::vector<double> local_all;
   } journal;
 
   Impl(const Surface& reference, const Surface& degraded, const Msdm2Options& o, bool inc)
       : r(reference), d(degraded), opt(o), incremental(inc) {}
+
+  /// Matched curvature of R at scale s for D's vertex v with closest point
+  /// `sp` (SPEC MSDM2 step 2).
+  double matched(int s, int v, const Vec3& proj, int f, const std::vector<double>& k) const {
+    return f >= 0 ? matched_curvature(r, k.data() + s, scales, f, d.points[v], proj, opt.interpolation) : 0.0;
+  }
 };
 
 Msdm2Tracker::Msdm2Tracker(const Surface& reference, const Surface& degraded, const Msdm2Options& options,
@@ -74,7 +74,6 @@ Msdm2Tracker::Msdm2Tracker(const Surface& reference, const Surface& degraded, co
   if (reference.face_count() == 0 || degraded.face_count() == 0) throw Error("MSDM2: a mesh has no face");
   m.scales = options.scales;
   m.threads = resolve_threads(options.threads);
-  m.scratch.resize(m.threads);
   m.curvature_scratch.resize(m.threads);
   full_evaluation();
 }
@@ -97,94 +96,60 @@ void Msdm2Tracker::full_evaluation() {
     m.h[s] = msdm2_scale(s + 1) * maxdim_;
     m.rw[s] = 5.0 * m.h[s];
   }
+  WindowScores& win = m.windows;
+  win.reset(d, m.rw, m.incremental);
 
   // Step 1: projection of every vertex of D on R. In a one-shot evaluation
   // the search structure lives only while the projections are made (peak
   // memory).
-  const int buffers = m.incremental ? m.scales : 1;
-  m.data.resize(buffers);
-  for (auto& b : m.data) b.resize(nv);
   m.face.assign(nv, -1);
   if (!m.index) m.index = std::make_unique<ClosestPointIndex>(r);
   {
-    std::vector<WindowVertex>& data = m.data[0];
+    std::vector<WindowPoint>& point = win.points();
     const ClosestPointIndex& index = *m.index;
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1024)
     for (int v = 0; v < nv; ++v) {
       const SurfacePoint sp = index.closest(d.points[v]);
       m.face[v] = sp.face;
-      data[v].p = d.points[v];
-      data[v].proj = sp.point;
+      point[v] = {d.points[v], sp.point};
     }
-    for (int b = 1; b < buffers; ++b) m.data[b] = data;
   }
   if (!m.incremental) m.index.reset();
 
-  local_.assign(nv, 0.0);
-  samples_ = 0;
-  if (m.incremental) {
-    m.kr.resize(m.scales);
-    m.scale_local.assign(m.scales, std::vector<double>(nv, 0.0));
-    m.scale_samples.assign(m.scales, std::vector<std::uint32_t>(nv, 0));
-  }
-  std::size_t samples = 0;
-  for (int s = 0; s < m.scales; ++s) {
-    std::vector<WindowVertex>& data = m.data[m.incremental ? s : 0];
-    {
-      const std::vector<double> k1 = curvature_field(d, m.h[s], maxdim_, threads);
-      std::vector<double> kr = curvature_field(r, m.h[s], maxdim_, threads);
-      for (int v = 0; v < nv; ++v) {
-        data[v].k1 = k1[v];
-        data[v].k2 = m.face[v] >= 0
-                         ? matched_curvature(r, kr, m.face[v], data[v].p, data[v].proj, m.opt.interpolation)
-                         : 0.0;
+  // Step 2, curvatures: D's field and the matched field of R, every scale in
+  // one walk per vertex.
+  {
+    const std::vector<double> kd = curvature_fields(d, m.h, maxdim_, threads);
+    std::vector<double> kr = curvature_fields(r, m.h, maxdim_, threads);
+    std::vector<double>& k = win.curvatures();
+    const std::vector<WindowPoint>& point = win.points();
+    const int scales = m.scales;
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1024)
+    for (int v = 0; v < nv; ++v)
+      for (int s = 0; s < scales; ++s) {
+        k[(std::size_t(v) * scales + s) * 2] = kd[std::size_t(v) * scales + s];
+        k[(std::size_t(v) * scales + s) * 2 + 1] = m.matched(s, v, point[v].proj, m.face[v], kr);
       }
-      if (m.incremental) m.kr[s] = std::move(kr);
-    }
-    const double rw = m.rw[s];
-#pragma omp parallel num_threads(threads) reduction(+ : samples)
-    {
-      Msdm2Scratch& scratch = m.scratch[omp_get_thread_num()];
-#pragma omp for schedule(dynamic, 256)
-      for (int v = 0; v < nv; ++v) {
-        if (d.isolated(v)) continue;
-        std::size_t n = 0;
-        const double score = msdm2_window(d, data, v, rw, scratch, &n);
-        samples += n;
-        if (m.incremental) {
-          m.scale_local[s][v] = score;
-          m.scale_samples[s][v] = std::uint32_t(n);
-        } else {
-          local_[v] += score;  // same arithmetic as combine_scales(): 0 + l1 + l2 + ...
-        }
-      }
-    }
+    if (m.incremental) m.kr = std::move(kr);
   }
-  samples_ = samples;
+  if (!m.incremental) std::vector<int>().swap(m.face);
 
-  // Step 3: local = mean of the scales; global = cubic mean over the vertices
-  // that have a window (isolated vertices are left out: SPEC).
-  for (int v = 0; v < nv; ++v) local_[v] = combine_scales(v);
+  // Step 2, windows; step 3: local = mean of the scales; global = cubic mean
+  // over the vertices that have a window (isolated vertices are left out:
+  // SPEC).
+  win.evaluate_all(threads, local_);
+  samples_ = win.samples();
   m.pooled.set_all(local_, [&](int v) { return !d.isolated(v); });
   m.pooled.total(pooled_sum_, counted_, value_);
   if (m.incremental) m.grid.build(d, m.rw[0]);
-}
-
-double Msdm2Tracker::combine_scales(int v) const {
-  const Impl& m = *impl_;
-  if (m.d.isolated(v)) return 0.0;
-  if (!m.incremental) return local_[v] / m.scales;
-  double sum = m.scale_local[0][v];
-  for (int s = 1; s < m.scales; ++s) sum += m.scale_local[s][v];
-  return sum / m.scales;
 }
 
 void Msdm2Tracker::update(const SurfaceEdit& edit) {
   Impl& m = *impl_;
   if (!m.incremental) throw Error("MSDM2 tracker: built for a single evaluation, cannot follow edits");
   const Surface& d = m.d;
-  const Surface& r = m.r;
   Impl::Journal& j = m.journal;
+  WindowScores& win = m.windows;
 
   if (!same_box(d.bbox, m.box)) {
     // The radii are fractions of maxdim: every region changes.
@@ -194,12 +159,12 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
       j.h = m.h;
       j.rw = m.rw;
       j.face_all = m.face;
+      for (auto it = j.face.rbegin(); it != j.face.rend(); ++it) j.face_all[it->first] = it->second;
       j.kr = m.kr;
-      j.data = m.data;
-      j.scale_local_all = m.scale_local;
-      j.scale_samples_all = m.scale_samples;
       j.pooled_all = m.pooled;
       j.local_all = local_;
+      j.pool.undo(j.local_all, j.pooled_all);
+      win.save_all();
     }
     full_evaluation();
     return;
@@ -216,13 +181,8 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
     const SurfacePoint sp = m.index->closest(d.points[v]);
     if (j.open) j.face.push_back({v, m.face[v]});
     m.face[v] = sp.face;
-    for (int s = 0; s < m.scales; ++s) {
-      WindowVertex& x = m.data[s][v];
-      if (j.open) j.window_vertex.emplace_back(s, v, x);
-      x.p = d.points[v];
-      x.proj = sp.point;
-      x.k2 = sp.face >= 0 ? matched_curvature(r, m.kr[s], sp.face, x.p, x.proj, m.opt.interpolation) : 0.0;
-    }
+    win.set_point(v, {d.points[v], sp.point});
+    for (int s = 0; s < m.scales; ++s) win.set_curvature(v, s, 1, m.matched(s, v, sp.point, sp.face, m.kr));
   }
 
   // Points whose data or ring changed, where they are now and where they were.
@@ -231,21 +191,14 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
   UniqueList& u = m.unique;
   const VertexGrid& grid = m.grid.grid();
 
-  std::vector<int>& touched = m.touched;  // union of the windows over the scales
-  touched.clear();
   for (int s = 0; s < m.scales; ++s) {
-    std::vector<WindowVertex>& data = m.data[s];
     // Curvature regions that reach a changed vertex or ring (SPEC curvature:
     // the region of v lies within h of v).
     std::vector<int>& k_list = m.list_k;
     u.start(d.vertex_count(), k_list);
     for (const Vec3& p : sources) u.add_near(grid, p, m.h[s] * kQueryReach, d.points);
     curvature_of(d, k_list, m.h[s], maxdim_, m.threads, m.curvature_scratch, m.new_k);
-    for (std::size_t i = 0; i < k_list.size(); ++i) {
-      const int v = k_list[i];
-      if (j.open) j.window_vertex.emplace_back(s, v, data[v]);
-      data[v].k1 = m.new_k[i];
-    }
+    for (std::size_t i = 0; i < k_list.size(); ++i) win.set_curvature(k_list[i], s, 0, m.new_k[i]);
 
     // Windows that read a changed vertex: its data is read where the window
     // visits it or one of its neighbours (a clipped edge), within rw.
@@ -269,32 +222,19 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
       u.add_near(grid, d.points[v], reach, d.points);
       u.add(v);  // no longer in the grid: its window goes (isolated now)
     }
-    std::size_t old_samples = 0, new_samples = 0;
-    for (int v : w_list) {
-      old_samples += m.scale_samples[s][v];
-      if (j.open) j.scale_local.emplace_back(s, v, m.scale_local[s][v], m.scale_samples[s][v]);
-    }
-    const int nw = int(w_list.size());
-    const double rw = m.rw[s];
-#pragma omp parallel for num_threads(m.threads) schedule(dynamic, 8) if (nw > 512)
-    for (int i = 0; i < nw; ++i) {
-      const int v = w_list[i];
-      double score = 0.0;
-      std::size_t n = 0;
-      if (!d.isolated(v)) score = msdm2_window(d, data, v, rw, m.scratch[omp_get_thread_num()], &n);
-      m.scale_local[s][v] = score;
-      m.scale_samples[s][v] = std::uint32_t(n);
-    }
-    for (int v : w_list) new_samples += m.scale_samples[s][v];
-    samples_ = samples_ - old_samples + new_samples;
-    touched.insert(touched.end(), w_list.begin(), w_list.end());
+    for (int v : w_list) win.mark(v, s);
   }
+  // Every marked window, all its marked scales in one walk.
+  std::vector<int>& touched = m.touched;
+  touched.clear();
+  win.recompute(m.threads, touched);
+  samples_ = win.samples();
 
   // Combine the scales of every touched vertex and re-add the blocks.
   for (int v : edit.removed) touched.push_back(v);
   for (int v : edit.rewired) touched.push_back(v);
   recombine(touched, d.vertex_count(), u, m.list_blocks, local_, m.pooled,
-            [&](int v) { return combine_scales(v); }, [&](int v) { return !d.isolated(v); },
+            [&](int v) { return win.combine(v); }, [&](int v) { return !d.isolated(v); },
             j.open ? &j.pool : nullptr);
   m.pooled.total(pooled_sum_, counted_, value_);
 }
@@ -305,45 +245,37 @@ void Msdm2Tracker::begin_trial() {
   j = Impl::Journal{};
   j.open = true;
   impl_->grid.forget();
+  impl_->windows.begin_trial();
   j.value = value_;
   j.pooled = pooled_sum_;
   j.counted = counted_;
-  j.samples = samples_;
 }
 
 void Msdm2Tracker::rollback() {
   Impl& m = *impl_;
   Impl::Journal& j = m.journal;
   if (!j.open) throw Error("MSDM2 tracker: no trial to roll back");
+  m.windows.rollback();
   if (j.full) {
     m.box = j.box;
     m.h = std::move(j.h);
     m.rw = std::move(j.rw);
     m.face = std::move(j.face_all);
     m.kr = std::move(j.kr);
-    m.data = std::move(j.data);
-    m.scale_local = std::move(j.scale_local_all);
-    m.scale_samples = std::move(j.scale_samples_all);
     m.pooled = std::move(j.pooled_all);
     local_ = std::move(j.local_all);
     maxdim_ = m.box.maxdim();
     m.grid.build(m.d, m.rw[0]);
     m.grid.forget();
   } else {
-    for (auto it = j.window_vertex.rbegin(); it != j.window_vertex.rend(); ++it)
-      m.data[std::get<0>(*it)][std::get<1>(*it)] = std::get<2>(*it);
     for (auto it = j.face.rbegin(); it != j.face.rend(); ++it) m.face[it->first] = it->second;
-    for (auto it = j.scale_local.rbegin(); it != j.scale_local.rend(); ++it) {
-      m.scale_local[std::get<0>(*it)][std::get<1>(*it)] = std::get<2>(*it);
-      m.scale_samples[std::get<0>(*it)][std::get<1>(*it)] = std::get<3>(*it);
-    }
     j.pool.undo(local_, m.pooled);
     m.grid.undo(m.d);  // the caller restored D's points before rolling back
   }
   value_ = j.value;
   pooled_sum_ = j.pooled;
   counted_ = j.counted;
-  samples_ = j.samples;
+  samples_ = m.windows.samples();
   j = Impl::Journal{};
 }
 

@@ -58,7 +58,6 @@ class Msdm2Tracker {
 
  private:
   void full_evaluation();
-  double combine_scales(int v) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
   double value_ = 0.0, pooled_sum_ = 0.0, maxdim_ = 0.0;

@@ -212,6 +212,39 @@ TEST_CASE("engine: a collapse that shrinks the bounding box recomputes everythin
   CHECK(full.value > 0.0);
 }
 
+TEST_CASE("engine: a what-if that changes the bounding box, rolled back, leaves later local edits exact") {
+  const Mesh reference = test::make_sphere(1.0, 3);
+  Mesh working = test::add_noise(reference, 0.003, 7);
+  Msdm2Engine engine(reference, working, {}, Msdm2Sides::symmetric);
+  // The vertex that bounds the box's longest side: collapsing it shrinks
+  // maxdim, so every radius changes.
+  Mesh::Point lo = working.point(Mesh::VertexHandle(0)), hi = lo;
+  for (auto v : working.vertices()) lo.minimize(working.point(v)), hi.maximize(working.point(v));
+  const Mesh::Point extent = hi - lo;
+  const int axis = extent[0] >= extent[1] && extent[0] >= extent[2] ? 0 : extent[1] >= extent[2] ? 1 : 2;
+  Mesh::VertexHandle top(0);
+  for (auto v : working.vertices())
+    if (working.point(v)[axis] > working.point(top)[axis]) top = v;
+  const Mesh::HalfedgeHandle h = *working.voh_range(top).begin();
+  REQUIRE(working.is_collapse_ok(h));
+  const Msdm2Score before = engine.score();
+  engine.score_after_collapse(h);  // maxdim shrinks in the trial: everything recomputed, then rolled back
+  CHECK(engine.score().value == before.value);
+  // Edits well inside the box: local updates, with the radii of the restored box.
+  Mesh::VertexHandle middle(0);
+  for (auto v : working.vertices())
+    if (working.point(v).max_abs() < 0.7) middle = v;  // far from every side of the box
+  const Msdm2Score restored = engine.score();
+  working.point(middle) *= 1.01;
+  engine.moved({middle.idx()});
+  CHECK(engine.score().value != restored.value);
+  check_equal(engine, scratch(reference, working, {}, Msdm2Sides::symmetric), "a move after the trial");
+  const Mesh::HalfedgeHandle g = *working.voh_range(middle).begin();
+  REQUIRE(working.is_collapse_ok(g));
+  engine.collapse(g);
+  check_equal(engine, scratch(reference, working, {}, Msdm2Sides::symmetric), "a collapse after the trial");
+}
+
 TEST_CASE("engine: backward direction (reference -> working), 1,200 random edits on a generated mesh") {
   const Mesh reference = test::make_sphere(1.0, 4);
   random_edits(reference, test::add_noise(reference, 0.003, 5), 1200, 100, 0.004, 13, Msdm2Sides::backward);

@@ -3,10 +3,12 @@
 #include "metric/curvature.h"
 #include "metric/mesh_io.h"
 #include "metric/msdm2.h"
+#include "metric/structure_terms.h"
 #include "support.h"
 
 #include <doctest/doctest.h>
 
+#include <array>
 #include <cmath>
 #include <fstream>
 
@@ -134,29 +136,124 @@ TEST_CASE("the global value is the cubic mean of the local values; local values 
   for (double l : d.local) s3 += l * l * l;
   CHECK(d.value == doctest::Approx(std::cbrt(s3 / d.local.size())).epsilon(1e-12));
   // local of 2 scales = mean of the per-scale window scores at h = 0.002 and
-  // 0.003, recomputed here from the building blocks for a few vertices.
+  // 0.003, recomputed here for a few vertices by a plain walk per scale, with
+  // the C library's exp (the metric walks both scales at once).
   const ClosestPointIndex index(a);
   const double maxdim = b.maxdim();
-  std::vector<WindowVertex> data(b.vertex_count());
-  std::vector<int> face(b.vertex_count());
-  for (std::size_t v = 0; v < b.vertex_count(); ++v) {
+  const std::size_t n = b.vertex_count();
+  std::vector<Vec3> proj(n);
+  std::vector<int> face(n);
+  for (std::size_t v = 0; v < n; ++v) {
     const SurfacePoint sp = index.closest(b.points[v]);
-    data[v].p = b.points[v];
-    data[v].proj = sp.point;
+    proj[v] = sp.point;
     face[v] = sp.face;
   }
   std::vector<double> expected(5, 0.0);
-  Msdm2Scratch scratch;
+  FloodScratch flood;
   for (int s = 1; s <= 2; ++s) {
-    const double h = msdm2_scale(s) * maxdim;
+    const double h = msdm2_scale(s) * maxdim, rw = 5.0 * h, r2 = rw * rw, sigma = rw / 2.0;
     const std::vector<double> k1 = curvature_field(b, h, maxdim, 1), kr = curvature_field(a, h, maxdim, 1);
-    for (std::size_t v = 0; v < b.vertex_count(); ++v) {
-      data[v].k1 = k1[v];
-      data[v].k2 = matched_curvature(a, kr, face[v], data[v].p, data[v].proj, Interpolation::reference);
+    std::vector<double> k2(n);
+    for (std::size_t v = 0; v < n; ++v)
+      k2[v] = matched_curvature(a, kr, face[v], b.points[v], proj[v], Interpolation::reference);
+    for (int i = 0; i < 5; ++i) {
+      const int v = i * 37;
+      const Vec3 o = b.points[v], om = proj[v];
+      std::vector<std::array<double, 4>> samples{{k1[v], k2[v], 1.0, 1.0}};  // k1, k2, w1, w2
+      auto weight = [&](double d2) { return std::exp(-d2 / (2.0 * sigma * sigma)); };
+      flood_outward(b, v, flood, [&](FloodWalk& walk, int p, int, int q, const Vec3& e, const Vec3& w) {
+        // SPEC MSDM2 step 2: the window clip and its quirks.
+        double t = 1.0;
+        bool clipped = false;
+        if ((w + e).squaredNorm() >= r2 * (1.0 - 1e-9)) {
+          const double qa = e.dot(e), qb = 2.0 * e.dot(w), qc = w.dot(w) - r2, disc = qb * qb - 4.0 * qa * qc;
+          if (qa == 0.0 || disc < 0.0) {
+            clipped = true;
+          } else {
+            const double root = (-qb + std::sqrt(disc)) / (2.0 * qa);
+            if (root < 0.0) {
+              clipped = true;
+            } else if (root < 1.0) {
+              clipped = true;
+              t = root < 1e-16 ? 0.01 : root;
+            }
+          }
+        }
+        if (!clipped) {
+          if (walk.visit(q))
+            samples.push_back({k1[q], k2[q], weight((b.points[q] - o).squaredNorm()), weight((proj[q] - om).squaredNorm())});
+          return;
+        }
+        const Vec3 p2 = proj[p] + t * (proj[q] - proj[p]);
+        samples.push_back({(1 - t) * k1[p] + t * k1[q], (1 - t) * k2[p] + t * k2[q],
+                           weight((b.points[p] + t * e - o).squaredNorm()), weight((p2 - om).squaredNorm())});
+      });
+      double sw1 = 0, sw2 = 0, m1 = 0, m2 = 0, v1 = 0, v2 = 0, cov = 0;
+      for (const auto& x : samples) sw1 += x[2], sw2 += x[3], m1 += x[2] * x[0], m2 += x[3] * x[1];
+      m1 /= sw1;
+      m2 /= sw2;
+      for (const auto& x : samples)
+        v1 += x[2] * (x[0] - m1) * (x[0] - m1), v2 += x[3] * (x[1] - m2) * (x[1] - m2),
+            cov += x[3] * (x[0] - m1) * (x[1] - m2);
+      WindowStats st;
+      st.mu_x = m1;
+      st.mu_y = m2;
+      st.sigma_x = std::sqrt(v1 / sw1);
+      st.sigma_y = std::sqrt(v2 / sw2);
+      st.sigma_xy = cov / sw1;  // SPEC: normalised by the w1 sum
+      const StructureTerms terms = structure_terms(st);
+      expected[i] += (terms.L + terms.C + 0.5 * terms.S) / 2.5 / 2.0;
     }
-    for (int v = 0; v < 5; ++v) expected[v] += msdm2_window(b, data, v * 37, 5.0 * h, scratch, nullptr) / 2.0;
   }
   for (int v = 0; v < 5; ++v) CHECK(d.local[v * 37] == doctest::Approx(expected[v]).epsilon(1e-12));
+}
+
+TEST_CASE("the scales' windows walked together give each scale the bits of its own walk") {
+  // A long thin cylinder: windows of a few to some tens of samples.
+  const Mesh tube = test::make_cylinder(0.05, 1.0, 40, 250);
+  const Surface a = Surface::from_mesh(test::add_noise(tube, 0.0005, 1));
+  const Surface b = Surface::from_mesh(test::add_noise(tube, 0.0005, 2));
+  const double maxdim = b.maxdim();
+  const int scales = 3;
+  std::vector<double> h(scales), rw(scales);
+  for (int s = 0; s < scales; ++s) h[s] = msdm2_scale(s + 1) * maxdim, rw[s] = 5.0 * h[s];
+  const ClosestPointIndex index(a);
+  const std::size_t n = b.vertex_count();
+  std::vector<WindowPoint> point(n);
+  std::vector<double> k(n * 2 * scales);
+  const std::vector<double> kb = curvature_fields(b, h, maxdim, 1), ka = curvature_fields(a, h, maxdim, 1);
+  // curvature_fields gives curvature_field's bits, radius by radius.
+  for (int s = 0; s < scales; ++s) {
+    const std::vector<double> single = curvature_field(b, h[s], maxdim, 1);
+    int differ = 0;
+    for (std::size_t v = 0; v < n; ++v) differ += kb[v * scales + s] != single[v];
+    CHECK(differ == 0);
+  }
+  for (std::size_t v = 0; v < n; ++v) {
+    const SurfacePoint sp = index.closest(b.points[v]);
+    point[v] = {b.points[v], sp.point};
+    for (int s = 0; s < scales; ++s) {
+      k[(v * scales + s) * 2] = kb[v * scales + s];
+      k[(v * scales + s) * 2 + 1] =
+          matched_curvature(a, ka.data() + s, scales, sp.face, b.points[v], sp.point, Interpolation::reference);
+    }
+  }
+  const WindowField field{&b, point.data(), k.data(), scales, rw.data()};
+  Msdm2Scratch scratch;
+  int larger = 0;
+  for (int v = 0; v < int(n); v += 53) {
+    double all[scales], one[scales];
+    std::uint32_t all_n[scales], one_n[scales];
+    msdm2_windows(field, v, 7u, scratch, all, all_n);
+    for (int s = 0; s < scales; ++s) {
+      msdm2_windows(field, v, 1u << s, scratch, one, one_n);
+      CHECK(one[s] == all[s]);
+      CHECK(one_n[s] == all_n[s]);
+    }
+    CHECK(all_n[0] <= all_n[2]);
+    larger += all_n[0] < all_n[2];
+  }
+  CHECK(larger > 0);  // the larger windows hold more samples
 }
 
 TEST_CASE("isolated vertices are left out and never crash") {
