@@ -141,14 +141,13 @@ std::vector<double> curvature_field(const Surface& s, double r, double maxdim, i
   return out;
 }
 
-std::vector<double> curvature_fields(const Surface& s, const std::vector<double>& radii, double maxdim,
-                                     int threads) {
+void curvature_fields(const Surface& s, const std::vector<double>& radii, double maxdim, int threads, double* out,
+                      std::size_t vertex_stride, std::size_t radius_stride) {
   const int count = int(radii.size());
   for (int j = 1; j < count; ++j)
     if (!(radii[j] > radii[j - 1])) throw Error("curvature_fields: the radii must increase");
+  if (count == 0) return;
   const int n = int(s.vertex_count());
-  std::vector<double> out(std::size_t(n) * count);
-  if (count == 0) return out;
 #pragma omp parallel num_threads(resolve_threads(threads))
   {
     FloodScratch scratch;
@@ -156,9 +155,15 @@ std::vector<double> curvature_fields(const Surface& s, const std::vector<double>
 #pragma omp for schedule(dynamic, 512)
     for (int v = 0; v < n; ++v) {
       vertex_curvatures(s, v, radii.data(), count, scratch, c.data());
-      for (int j = 0; j < count; ++j) out[std::size_t(v) * count + j] = curvature_scalar(c[j], maxdim);
+      for (int j = 0; j < count; ++j) out[v * vertex_stride + j * radius_stride] = curvature_scalar(c[j], maxdim);
     }
   }
+}
+
+std::vector<double> curvature_fields(const Surface& s, const std::vector<double>& radii, double maxdim,
+                                     int threads) {
+  std::vector<double> out(s.vertex_count() * radii.size());
+  curvature_fields(s, radii, maxdim, threads, out.data(), radii.size(), 1);
   return out;
 }
 

@@ -44,5 +44,9 @@ std::vector<double> curvature_field(const Surface& s, double r, double maxdim, i
 /// Throws Error unless the radii increase.
 std::vector<double> curvature_fields(const Surface& s, const std::vector<double>& radii, double maxdim,
                                      int threads = 0);
+/// The same into out[v * vertex_stride + j * radius_stride] (a layout of the
+/// caller's, no temporary).
+void curvature_fields(const Surface& s, const std::vector<double>& radii, double maxdim, int threads, double* out,
+                      std::size_t vertex_stride, std::size_t radius_stride);
 
 }  // namespace msdm

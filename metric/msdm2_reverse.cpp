@@ -85,10 +85,7 @@ Msdm2ReverseTracker::Msdm2ReverseTracker(const Surface& reference, const Surface
   const int nr = int(reference.vertex_count());
   m.is_moved.assign(nr, 0);
   m.windows.reset(reference, m.rw, true);
-  const std::vector<double> kr = curvature_fields(reference, m.h, m.maxdim, m.threads);
-  std::vector<double>& k = m.windows.curvatures();
-  for (int v = 0; v < nr; ++v)
-    for (int s = 0; s < m.scales; ++s) k[(std::size_t(v) * m.scales + s) * 2] = kr[std::size_t(v) * m.scales + s];
+  curvature_fields(reference, m.h, m.maxdim, m.threads, m.windows.curvatures().data(), 2 * std::size_t(m.scales), 2);
   std::vector<char> present(nr);
   for (int v = 0; v < nr; ++v) present[v] = !reference.isolated(v);
   m.r_grid.build(reference.points, present, reference.bbox, m.rw[0]);

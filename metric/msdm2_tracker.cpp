@@ -117,19 +117,17 @@ void Msdm2Tracker::full_evaluation() {
   if (!m.incremental) m.index.reset();
 
   // Step 2, curvatures: D's field and the matched field of R, every scale in
-  // one walk per vertex.
+  // one walk per vertex; D's straight into the windows' data.
   {
-    const std::vector<double> kd = curvature_fields(d, m.h, maxdim_, threads);
-    std::vector<double> kr = curvature_fields(r, m.h, maxdim_, threads);
     std::vector<double>& k = win.curvatures();
-    const std::vector<WindowPoint>& point = win.points();
     const int scales = m.scales;
+    curvature_fields(d, m.h, maxdim_, threads, k.data(), 2 * std::size_t(scales), 2);
+    std::vector<double> kr = curvature_fields(r, m.h, maxdim_, threads);
+    const std::vector<WindowPoint>& point = win.points();
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1024)
     for (int v = 0; v < nv; ++v)
-      for (int s = 0; s < scales; ++s) {
-        k[(std::size_t(v) * scales + s) * 2] = kd[std::size_t(v) * scales + s];
+      for (int s = 0; s < scales; ++s)
         k[(std::size_t(v) * scales + s) * 2 + 1] = m.matched(s, v, point[v].proj, m.face[v], kr);
-      }
     if (m.incremental) m.kr = std::move(kr);
   }
   if (!m.incremental) std::vector<int>().swap(m.face);

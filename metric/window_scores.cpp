@@ -13,7 +13,7 @@ void WindowScores::reset(const Surface& rings, const std::vector<double>& rw, bo
   keep_ = keep_scores;
   const std::size_t n = rings.vertex_count();
   point_.assign(n, WindowPoint{});
-  k_.assign(n * 2 * scales_, 0.0);
+  k_.clear();
   if (keep_) {
     score_.assign(n * scales_, 0.0);
     count_.assign(n * scales_, 0u);
@@ -21,6 +21,12 @@ void WindowScores::reset(const Surface& rings, const std::vector<double>& rw, bo
   }
   marked_.clear();
   samples_ = 0;
+}
+
+std::vector<double>& WindowScores::curvatures() {
+  const std::size_t size = point_.size() * 2 * scales_;
+  if (k_.size() != size) k_.assign(size, 0.0);
+  return k_;
 }
 
 WindowField WindowScores::field() const {

@@ -27,9 +27,11 @@ class WindowScores {
   void reset(const Surface& rings, const std::vector<double>& rw, bool keep_scores);
 
   int scales() const { return scales_; }
-  /// The data, for filling in full (not recorded).
+  /// The data, for filling in full (not recorded). The curvatures are sized
+  /// on first use after reset(), so that a caller can free what it no longer
+  /// needs before (peak memory).
   std::vector<WindowPoint>& points() { return point_; }
-  std::vector<double>& curvatures() { return k_; }  ///< k[v * 2 scales + 2 s + side]
+  std::vector<double>& curvatures();  ///< k[v * 2 scales + 2 s + side]
   const WindowPoint& point(int v) const { return point_[v]; }
   double curvature(int v, int s, int side) const { return k_[index(v, s, side)]; }
 
