@@ -256,6 +256,12 @@ struct Row {
     if (!process || !process->ok) return std::nullopt;
     return double(process->max_rss_kib) * 1024.0 / double(v_ref + v_test);
   }
+  /// The same less the peak RSS of an idle process (the executable and its
+  /// libraries): what the pair itself costs.
+  std::optional<double> bytes_per_vertex_above(std::optional<long> idle_kib) const {
+    if (!process || !process->ok || !idle_kib) return std::nullopt;
+    return double(process->max_rss_kib - *idle_kib) * 1024.0 / double(v_ref + v_test);
+  }
 };
 
 }  // namespace
@@ -394,8 +400,8 @@ int main(int argc, char** argv) {
 
   // ------------------------------------------------------------ tables
   std::cout << "\n| mesh | file vertices | vertices ref + test | metric | value | best s | median s | runs | "
-               "window samples | ns/sample | threads | CPU/wall | peak RSS (process) | bytes/vertex |\n"
-            << "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+               "window samples | ns/sample | threads | CPU/wall | peak RSS (process) | bytes/vertex | above idle |\n"
+            << "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const Row& r : rows) {
     const auto bpv = r.bytes_per_vertex();
     std::cout << "| " << r.label << " (" << short_count(r.v_ref) << ") | " << thousands(r.file_vertices) << " | "
@@ -408,7 +414,9 @@ int main(int argc, char** argv) {
                                               : std::string(!r.process              ? "-"
                                                             : r.process->why == "skipped" ? "not run (slow)"
                                                                                            : "failed"))
-              << " | " << (bpv ? fixed(*bpv, 0) : std::string("-")) << " |\n";
+              << " | " << (bpv ? fixed(*bpv, 0) : std::string("-")) << " | ";
+    const auto above = r.bytes_per_vertex_above(idle_rss_kib);
+    std::cout << (above ? fixed(*above, 0) : std::string("-")) << " |\n";
   }
 
   if (idle_rss_kib)
@@ -462,6 +470,17 @@ int main(int argc, char** argv) {
               << " bytes/vertex (" << short_count(worst->v_ref) << " pair); largest measured pair ("
               << short_count(largest->v_ref) << ") " << fixed(l, 0) << " | "
               << (metric == "MSDM2" ? (w <= 300 ? "yes" : "**no**") : "-") << " |\n";
+    if (!idle_rss_kib) continue;
+    const Row* worst_above = nullptr;
+    for (const Row* r : rows_of(metric)) {
+      const auto b = r->bytes_per_vertex_above(idle_rss_kib);
+      if (b && (!worst_above || *b > *worst_above->bytes_per_vertex_above(idle_rss_kib))) worst_above = r;
+    }
+    if (!worst_above) continue;
+    const double wa = *worst_above->bytes_per_vertex_above(idle_rss_kib);
+    std::cout << "| the same less an idle process's peak RSS | at most 300 bytes per vertex of the two meshes | worst "
+              << fixed(wa, 0) << " bytes/vertex (" << short_count(worst_above->v_ref) << " pair) | "
+              << (metric == "MSDM2" ? (wa <= 300 ? "yes" : "**no**") : "-") << " |\n";
   }
 
   // The command that reproduces the tables.

@@ -44,7 +44,8 @@ trap 'rm -f "$log" "$body"' EXIT
   echo "MSDM: same connectivity, default options. Times are of the metric call alone in one process (loading"
   echo "excluded), best and median of the runs; ns/sample is the best time over the window samples visited."
   echo "Peak RSS is the peak resident memory (VmHWM, JSON field \`peak_rss_bytes\`) that a separate \`msdm compare REF NOISY --metric msdm2 --json\` process reports"
-  echo "(\`--metric msdm\` for the MSDM rows), loading included; bytes/vertex divides it by the vertices of both meshes."
+  echo "(\`--metric msdm\` for the MSDM rows), loading included; bytes/vertex divides it by the vertices of both meshes;"
+  echo "above idle first subtracts the peak RSS of an idle \`msdm --version\` process (the executable and its libraries)."
   echo
   echo "- machine: $(nproc) CPUs (nproc), ${cpu:-unknown CPU}, $mem memory"
   echo "- date: $started; load average before / after: $load_before / $load_after"
