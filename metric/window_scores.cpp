@@ -128,9 +128,19 @@ void WindowScores::begin_trial() {
   journal_.samples = samples_;
 }
 
+void WindowScores::Journal::undo(std::vector<WindowPoint>& points, std::vector<double>& ks,
+                                 std::vector<double>& scores, std::vector<std::uint32_t>& counts) const {
+  for (auto it = point.rbegin(); it != point.rend(); ++it) points[it->first] = it->second;
+  for (auto it = k.rbegin(); it != k.rend(); ++it) ks[it->first] = it->second;
+  for (auto it = score.rbegin(); it != score.rend(); ++it) {
+    scores[std::get<0>(*it)] = std::get<1>(*it);
+    counts[std::get<0>(*it)] = std::get<2>(*it);
+  }
+}
+
 void WindowScores::save_all() {
   if (!journal_.open || journal_.all) return;
-  // Undo the recorded changes into the copies: they then hold the state of
+  // Copies of the state with the recorded changes undone: the state of
   // begin_trial().
   journal_.all = true;
   journal_.rw_all = rw_;
@@ -138,12 +148,7 @@ void WindowScores::save_all() {
   journal_.k_all = k_;
   journal_.score_all = score_;
   journal_.count_all = count_;
-  for (auto it = journal_.point.rbegin(); it != journal_.point.rend(); ++it) journal_.point_all[it->first] = it->second;
-  for (auto it = journal_.k.rbegin(); it != journal_.k.rend(); ++it) journal_.k_all[it->first] = it->second;
-  for (auto it = journal_.score.rbegin(); it != journal_.score.rend(); ++it) {
-    journal_.score_all[std::get<0>(*it)] = std::get<1>(*it);
-    journal_.count_all[std::get<0>(*it)] = std::get<2>(*it);
-  }
+  journal_.undo(journal_.point_all, journal_.k_all, journal_.score_all, journal_.count_all);
 }
 
 void WindowScores::rollback() {
@@ -155,12 +160,7 @@ void WindowScores::rollback() {
     score_ = std::move(j.score_all);
     count_ = std::move(j.count_all);
   } else {
-    for (auto it = j.point.rbegin(); it != j.point.rend(); ++it) point_[it->first] = it->second;
-    for (auto it = j.k.rbegin(); it != j.k.rend(); ++it) k_[it->first] = it->second;
-    for (auto it = j.score.rbegin(); it != j.score.rend(); ++it) {
-      score_[std::get<0>(*it)] = std::get<1>(*it);
-      count_[std::get<0>(*it)] = std::get<2>(*it);
-    }
+    j.undo(point_, k_, score_, count_);
   }
   samples_ = j.samples;
   journal_ = Journal{};

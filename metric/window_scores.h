@@ -88,6 +88,9 @@ class WindowScores {
     std::vector<WindowPoint> point_all;
     std::vector<double> rw_all, k_all, score_all;
     std::vector<std::uint32_t> count_all;
+    /// Restores the recorded old values into the given arrays (newest first).
+    void undo(std::vector<WindowPoint>& points, std::vector<double>& ks, std::vector<double>& scores,
+              std::vector<std::uint32_t>& counts) const;
   } journal_;
 };
 
