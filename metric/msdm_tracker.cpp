@@ -221,7 +221,7 @@ void MsdmTracker::update(const SurfaceEdit& edit, const std::vector<int>& faces)
     if (j.open) j.terms.emplace_back(v, m.terms[v], res_.local[v]);
   std::size_t old_samples = 0, new_samples = 0;
   for (int v : w_list) old_samples += m.terms[v].samples;
-#pragma omp parallel for num_threads(m.threads) schedule(dynamic, 8) if (nw > 512)
+#pragma omp parallel for num_threads(m.threads) schedule(dynamic, 4) if (old_samples > kParallelSamples)
   for (int i = 0; i < nw; ++i) {
     const int v = w_list[i];
     if (!m.counted(v)) continue;

@@ -19,6 +19,13 @@
 
 namespace msdm {
 
+/// Window samples (of the windows an update recomputes, counted in their
+/// previous state) above which the update recomputes them as an OpenMP team:
+/// about a quarter of a millisecond of work, so that the team's wake-up costs
+/// a few percent. Smaller updates (coarse meshes, few windows) stay on the
+/// calling thread (bench/RESULTS.md, "Incremental engine").
+constexpr std::size_t kParallelSamples = 8192;
+
 /// Builds lists of vertices in which each appears once (stamps, O(1) reset).
 class UniqueList {
  public:

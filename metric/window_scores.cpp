@@ -1,5 +1,7 @@
 #include "metric/window_scores.h"
 
+#include "metric/tracker_support.h"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -100,7 +102,7 @@ void WindowScores::recompute(int threads, std::vector<int>& touched) {
   if (int(scratch_.size()) < threads) scratch_.resize(threads);
   const WindowField f = field();
   const int nw = int(marked_.size());
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 8) if (nw > 512)
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 4) if (old_samples > kParallelSamples)
   for (int i = 0; i < nw; ++i) {
     const int v = marked_[i];
     double* score = score_.data() + std::size_t(v) * scales_;
