@@ -194,6 +194,16 @@ TEST_CASE("engine: 1,000 random edits on a real mesh equal from-scratch evaluati
   random_edits(reference, reference, 1000, 100, 0.002, 7);
 }
 
+TEST_CASE("engine: updates large enough to run as a thread team equal from-scratch evaluations") {
+  // A finely tessellated thin tube: windows of ~100 samples at the largest
+  // scale, so one edit's windows hold more than kParallelSamples samples and
+  // are recomputed by a team of threads (the other tests' updates stay on one
+  // thread).
+  const Mesh reference = test::add_noise(test::make_cylinder(0.05, 1.0, 64, 400), 0.0003, 3);
+  random_edits(reference, reference, 150, 50, 0.001, 19, Msdm2Sides::symmetric);
+  random_edits(reference, reference, 150, 50, 0.001, 23, Msdm2Sides::forward, true);  // MSDM
+}
+
 TEST_CASE("engine: a collapse that shrinks the bounding box recomputes everything, exactly") {
   const Mesh reference = test::make_sphere(1.0, 3);
   Mesh working = reference;
