@@ -59,8 +59,9 @@ struct Msdm2Tracker::Impl {
   Impl(const Surface& reference, const Surface& degraded, const Msdm2Options& o, bool inc)
       : r(reference), d(degraded), opt(o), incremental(inc) {}
 
-  /// Matched curvature of R at scale s for D's vertex v with closest point
-  /// `sp` (SPEC MSDM2 step 2).
+  /// Matched curvature of R at scale s (SPEC MSDM2 step 2) for D's vertex v,
+  /// whose closest point `proj` on R lies in face f (-1: none); k is R's
+  /// field, k[u * scales + s].
   double matched(int s, int v, const Vec3& proj, int f, const std::vector<double>& k) const {
     return f >= 0 ? matched_curvature(r, k.data() + s, scales, f, d.points[v], proj, opt.interpolation) : 0.0;
   }
