@@ -7,8 +7,8 @@ function(msdm_add_bench name)
   target_compile_definitions(${name} PRIVATE MSDM_BENCH_DEFAULT_CACHE="${CMAKE_CURRENT_SOURCE_DIR}/cache")
 endfunction()
 
-# What the benchmarks that run the msdm tool share (bench/bench_util.h):
-# spawning and measuring a process, its JSON, timing, the closing lines.
+# What the benchmarks share (bench/bench_util.h): arguments, spawning and
+# measuring a process, its JSON, timing, the closing lines.
 add_library(bench_util STATIC bench_util.cpp)
 target_compile_options(bench_util PRIVATE ${MSDM_WARNINGS})
 target_include_directories(bench_util PUBLIC ${PROJECT_SOURCE_DIR})
@@ -54,11 +54,13 @@ endif()
 # `msdm watermark embed` reaches at MSDM budgets, with the attack table
 # (bench/run_quantize.sh writes its section of bench/RESULTS.md).
 msdm_add_bench(bench_quantize bench_quantize.cpp)
+target_link_libraries(bench_quantize PRIVATE bench_util)
 target_compile_definitions(bench_quantize PRIVATE MSDM_BENCH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 
 # bench_adaptive_quantize: uniform bits against octree cells with their own
 # bit depths (control/adaptive_bit_search.h) at the same budgets.
 msdm_add_bench(bench_adaptive_quantize bench_adaptive_quantize.cpp)
+target_link_libraries(bench_adaptive_quantize PRIVATE bench_util)
 target_compile_definitions(bench_adaptive_quantize PRIVATE MSDM_BENCH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 
 # Incremental engine: update after one collapse versus a full evaluation.

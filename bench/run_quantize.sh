@@ -60,7 +60,7 @@ cmd="$(sed -n 's/^reproduce: //p' "$log")"
   echo "- source: $commit"
   echo "- command: \`bench/run_quantize.sh ${meshes[*]}\`, which runs"
   echo "  \`${cmd:-"$build/bench/bench_quantize ${extra[*]} ${meshes[*]}"}\`"
-  sed -n '/^$/,$p' "$log" | sed '/^problems:/,$d'
+  sed -n '/^$/,$p' "$log" | sed '/^problems:/,$d' | sed '/^reproduce: /d'
   bench_problems "$log" "$status" bench_quantize
 } > "$body"
 

@@ -47,6 +47,26 @@ std::vector<int> pattern_bits(const Octree& t) {
 
 std::string q(const std::string& s) { return "\"" + s + "\""; }
 
+/// The search's result re-measured from scratch against the input (MSDM or
+/// MSDM2, one direction): equal to its reported value and within the budget.
+void check_remeasured(const Mesh& input, const AdaptiveSearchResult& r, ScoreMetric metric, double budget) {
+  const Surface a = Surface::from_mesh(input), b = Surface::from_mesh(r.quantized);
+  const double again = metric == ScoreMetric::msdm ? msdm::msdm(a, b).value : msdm2(a, b, false).value;
+  CHECK(again == doctest::Approx(r.value).epsilon(1e-12));
+  CHECK(again <= budget);
+}
+
+/// Bits taken off the non-empty cells, from q bits each.
+std::size_t bits_lowered(const AdaptiveSearchResult& r, int q) {
+  std::size_t lowered = 0;
+  for (std::size_t i = 0; i < r.tree.leaves.size(); ++i)
+    if (!r.tree.leaves[i].vertices.empty()) {
+      CHECK(r.leaf_bits[i] <= q);
+      lowered += std::size_t(q - r.leaf_bits[i]);
+    }
+  return lowered;
+}
+
 }  // namespace
 
 TEST_CASE("octree: every vertex in exactly one leaf, which contains it; the split rule holds") {
@@ -189,10 +209,7 @@ TEST_CASE("adaptive bit search (MSDM, full evaluations): within budget re-measur
   const BitSearchResult u = search_bits(m, [&](const Mesh& x) { return scorer.score(x); }, budget);
   CHECK(r.uniform.bits == u.bits);
   CHECK(r.uniform_bits == uniform_quantization_bits(m.n_vertices(), u.bits));
-  // Re-measured independently: MSDM of the result against the input.
-  const double again = msdm::msdm(Surface::from_mesh(m), Surface::from_mesh(r.quantized)).value;
-  CHECK(again == doctest::Approx(r.value).epsilon(1e-12));
-  CHECK(again <= budget);
+  check_remeasured(m, r, ScoreMetric::msdm, budget);  // MSDM of the result against the input
   CHECK(r.value == r.tracked_value);  // trials are full evaluations: no drift, nothing undone
   CHECK(r.undone == 0);
   // The accounting of the result, and fewer bits than uniform at the same budget.
@@ -200,13 +217,7 @@ TEST_CASE("adaptive bit search (MSDM, full evaluations): within budget re-measur
   CHECK(r.kept > 0);
   CHECK(r.bits.total() < r.uniform_bits);
   // No cell above q*, and the kept trials are the bits lowered.
-  std::size_t lowered = 0;
-  for (std::size_t i = 0; i < r.tree.leaves.size(); ++i)
-    if (!r.tree.leaves[i].vertices.empty()) {
-      CHECK(r.leaf_bits[i] <= u.bits);
-      lowered += std::size_t(u.bits - r.leaf_bits[i]);
-    }
-  CHECK(lowered == r.kept);
+  CHECK(bits_lowered(r, u.bits) == r.kept);
   // The rough half (x > 0) ends with fewer bits per vertex than the smooth one.
   double bits_rough = 0, bits_smooth = 0;
   std::size_t n_rough = 0, n_smooth = 0;
@@ -230,13 +241,8 @@ TEST_CASE("adaptive bit search, most-vertices order: passes, within budget re-me
   REQUIRE(r.found);
   CHECK(r.probes == 0);
   CHECK(r.passes >= 2);  // the last pass kept nothing
-  const double again = msdm::msdm(Surface::from_mesh(m), Surface::from_mesh(r.quantized)).value;
-  CHECK(again == doctest::Approx(r.value).epsilon(1e-12));
-  CHECK(again <= budget);
-  std::size_t lowered = 0;
-  for (std::size_t i = 0; i < r.tree.leaves.size(); ++i)
-    if (!r.tree.leaves[i].vertices.empty()) lowered += std::size_t(r.uniform.bits - r.leaf_bits[i]);
-  CHECK(lowered == r.kept);
+  check_remeasured(m, r, ScoreMetric::msdm, budget);
+  CHECK(bits_lowered(r, r.uniform.bits) == r.kept);
   // Each pass tries every active cell once: cells + kept trials at most.
   CHECK(r.trials <= r.cells + r.kept);
   CHECK(r.bits.payload + 5u <= r.uniform_bits);
@@ -252,9 +258,7 @@ TEST_CASE("adaptive bit search (MSDM2, incremental engine): within budget re-mea
   const AdaptiveSearchResult r = search_adaptive_bits(m, scorer, budget, o);
   REQUIRE(r.found);
   CHECK(r.incremental);
-  const double again = msdm2(Surface::from_mesh(m), Surface::from_mesh(r.quantized), false).value;
-  CHECK(again == doctest::Approx(r.value).epsilon(1e-12));
-  CHECK(again <= budget);
+  check_remeasured(m, r, ScoreMetric::msdm2, budget);
   // The engine followed the trials: its score of the kept state is the full one.
   if (r.undone == 0) CHECK(r.tracked_value == doctest::Approx(r.value).epsilon(1e-9));
   CHECK(r.kept > 0);
