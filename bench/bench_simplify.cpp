@@ -32,8 +32,8 @@
 //   --out DIR         output meshes (default: CACHE/simplify)
 //   --msdm PATH       the msdm tool (default: the one built with this)
 //   --ratios LIST     comma-separated vertex ratios (default 0.25,0.10,0.05)
-//   --methods LIST    of openmesh,meshopt,cgal,ours,ours-quadric,ours-symmetric (default all but
-//                     ours-symmetric)
+//   --methods LIST    of openmesh,meshopt,cgal,ours,ours-quadric,ours-symmetric,ours-cap (default all
+//                     but ours-symmetric and ours-cap; ours-cap is `--geometry-cap 0.5`)
 //   --speed-runs N    runs of each side in the speed test (default 3; 0: no speed test)
 //   --ours-timeout S  kill a `msdm simplify` run after S seconds (default 600; 0: never); a
 //                     mesh's later (smaller) targets of that order are then skipped
@@ -147,6 +147,17 @@ Input resolve(const std::string& arg, const Args& a) {
   return in;
 }
 
+/// The methods that run `msdm simplify`, and the flags each adds.
+const std::map<std::string, std::vector<std::string>>& ours_flags() {
+  static const std::map<std::string, std::vector<std::string>> flags = {
+      {"ours", {}},
+      {"ours-quadric", {"--order", "quadric"}},
+      {"ours-symmetric", {"--symmetric"}},
+      {"ours-cap", {"--geometry-cap", "0.5"}}};
+  return flags;
+}
+bool is_ours(const std::string& m) { return ours_flags().count(m) != 0; }
+
 Args parse(int argc, char** argv) {
   Args a;
   a.cache = bench::default_cache(MSDM_BENCH_DEFAULT_CACHE);
@@ -174,9 +185,7 @@ Args parse(int argc, char** argv) {
   for (double r : a.ratios)
     if (!(r > 0.0 && r < 1.0)) usage("ratios must lie in (0, 1)");
   for (const auto& m : a.methods)
-    if (m != "openmesh" && m != "meshopt" && m != "cgal" && m != "ours" && m != "ours-quadric" &&
-        m != "ours-symmetric")
-      usage("unknown method " + m);
+    if (m != "openmesh" && m != "meshopt" && m != "cgal" && !is_ours(m)) usage("unknown method " + m);
   if (a.speed_runs < 0 || a.threads < 0) usage("--speed-runs and --threads must be >= 0");
   if (a.inputs.empty()) usage("name at least one mesh");
   if (a.only_diagnose && !a.diagnose) usage("--only-diagnose and --no-diagnose exclude each other");
@@ -283,6 +292,7 @@ std::string method_label(const std::string& m) {
   if (m == "cgal") return "CGAL Garland-Heckbert";
   if (m == "ours") return "ours";
   if (m == "ours-symmetric") return "ours --symmetric";
+  if (m == "ours-cap") return "ours --geometry-cap 0.5";
   return "ours --order quadric";
 }
 
@@ -341,8 +351,7 @@ int main(int argc, char** argv) {
   for (const auto& s : args.inputs) inputs.push_back(resolve(s, args));
   ::mkdir(args.cache.c_str(), 0755);
   ::mkdir(args.out.c_str(), 0755);
-  auto has = [&](const std::string& m) { return std::find(args.methods.begin(), args.methods.end(), m) != args.methods.end(); };
-  const bool want_ours = has("ours") || has("ours-quadric") || has("ours-symmetric");
+  const bool want_ours = std::any_of(args.methods.begin(), args.methods.end(), is_ours);
   if (want_ours && ::access(args.tool.c_str(), X_OK) != 0) usage("cannot run the msdm tool " + args.tool);
 
   std::vector<QualityRow> quality;
@@ -399,11 +408,8 @@ int main(int argc, char** argv) {
                   << std::flush;
         // The tool counts the isolated vertices it keeps (as OpenMesh's decimate_to does): ask it
         // for them on top, so that every method ends with `target` vertices that have faces.
-        if (m == "ours" || m == "ours-quadric" || m == "ours-symmetric")
-          row.attempt = run_ours(args, in.path, out, target + d.stats.isolated,
-                                 m == "ours-quadric"     ? std::vector<std::string>{"--order", "quadric"}
-                                 : m == "ours-symmetric" ? std::vector<std::string>{"--symmetric"}
-                                                         : std::vector<std::string>{});
+        if (is_ours(m))
+          row.attempt = run_ours(args, in.path, out, target + d.stats.isolated, ours_flags().at(m));
         else
           row.attempt = run_peer(m, mesh, target, out);
         if (!row.attempt.available) {
@@ -519,10 +525,13 @@ int main(int argc, char** argv) {
   }
   for (const auto& [m, why] : unavailable) std::cout << "\n" << method_label(m) << ": not available (" << why << ")\n";
 
-  // Targets: ours the lowest MSDM2 at every count, Hausdorff RMS within 1.5x of the best.
+  // Targets: the lowest MSDM2 at every count, Hausdorff RMS within 1.5x of
+  // the best. One row per variant of ours: its MSDM2 against the peers'
+  // lowest, its Hausdorff RMS against the best of every method.
   if (!quality.empty()) {
-    std::cout << "\n| mesh | target | lowest MSDM2 | ours MSDM2 | best Hausdorff RMS | ours / best Hausdorff | met |\n"
-              << "|---|---:|---|---:|---|---:|---|\n";
+    std::cout << "\n| mesh | target | ours | ours MSDM2 | peers' lowest MSDM2 | best Hausdorff RMS | ours / best "
+                 "Hausdorff | met |\n"
+              << "|---|---:|---|---:|---|---|---:|---|\n";
     std::map<std::pair<std::string, double>, std::vector<const QualityRow*>> groups;
     std::vector<std::pair<std::string, double>> order;
     for (const auto& r : quality) {
@@ -531,25 +540,28 @@ int main(int argc, char** argv) {
       groups[key].push_back(&r);
     }
     for (const auto& key : order) {
-      const QualityRow *lo = nullptr, *hbest = nullptr, *ours = nullptr;
+      const QualityRow *peer = nullptr, *hbest = nullptr;
       std::size_t target = 0;
       for (const QualityRow* r : groups[key]) {
         target = r->target;
         if (!r->attempt.ok) continue;
-        if (!lo || r->msdm2 < lo->msdm2) lo = r;
+        if (!is_ours(r->method) && (!peer || r->msdm2 < peer->msdm2)) peer = r;
         if (!hbest || r->hausdorff_rms < hbest->hausdorff_rms) hbest = r;
-        if (r->method == "ours") ours = r;
       }
-      if (!lo) continue;
-      std::cout << "| " << key.first << " | " << fixed(100 * key.second, 0) << "% (" << thousands(target) << ") | "
-                << method_label(lo->method) << " " << fixed(lo->msdm2, 4) << " | "
-                << (ours ? fixed(ours->msdm2, 4) : std::string("-")) << " | " << method_label(hbest->method) << " "
-                << sci(hbest->hausdorff_rms) << " | "
-                << (ours ? fixed(ours->hausdorff_rms / hbest->hausdorff_rms, 2) : std::string("-")) << " | ";
-      if (!ours) std::cout << "- (ours not measured) |\n";
-      else {
-        const bool met = ours == lo && ours->hausdorff_rms <= 1.5 * hbest->hausdorff_rms;
-        std::cout << (met ? "yes" : "**no**") << " |\n";
+      for (const QualityRow* r : groups[key]) {
+        if (!is_ours(r->method) || r->method == "ours-quadric") continue;
+        std::cout << "| " << key.first << " | " << fixed(100 * key.second, 0) << "% (" << thousands(target) << ") | "
+                  << method_label(r->method) << " | ";
+        if (!r->attempt.ok || !hbest) {
+          std::cout << "- | - | - | - | - (not measured) |\n";
+          continue;
+        }
+        const double ratio = r->hausdorff_rms / hbest->hausdorff_rms;
+        const bool lowest = !peer || r->msdm2 < peer->msdm2;
+        std::cout << fixed(r->msdm2, 4) << " | "
+                  << (peer ? method_label(peer->method) + " " + fixed(peer->msdm2, 4) : std::string("-")) << " | "
+                  << method_label(hbest->method) << " " << sci(hbest->hausdorff_rms) << " | " << fixed(ratio, 2)
+                  << " | " << (lowest && ratio <= 1.5 ? "yes" : "**no**") << " |\n";
       }
     }
   }

@@ -32,8 +32,11 @@ struct Candidate {
 
 class Simplifier {
  public:
-  Simplifier(const Mesh& reference, Mesh& mesh, const SimplifyOptions& opt)
-      : mesh_(mesh), opt_(opt), box_(bounding_box(mesh)) {
+  /// `cap`: the largest quadric error of a collapse taken (SimplifyOptions::
+  /// geometry_cap), raised when nothing is left under it; infinite: none.
+  Simplifier(const Mesh& reference, Mesh& mesh, const SimplifyOptions& opt,
+             double cap = std::numeric_limits<double>::infinity())
+      : mesh_(mesh), opt_(opt), box_(bounding_box(mesh)), cap_(cap) {
     // Quadric order to a vertex count needs no metric until the end.
     if (opt.order == CollapseOrder::perceptual || budget() > 0.0) {
       if (opt.metric == EngineMetric::msdm)
@@ -53,7 +56,8 @@ class Simplifier {
         const double len = n.norm();
         if (!(len > 0.0)) continue;
         n /= len;
-        const Quadric q(n[0], n[1], n[2], -(n | a));
+        Quadric q(n[0], n[1], n[2], -(n | a));
+        q *= 0.5 * len;  // weighted by the face's area (Garland-Heckbert; as OpenMesh's ModQuadric)
         for (auto v : mesh.fv_range(f)) quadric_[v.idx()] += q;
       }
     }
@@ -63,19 +67,39 @@ class Simplifier {
     SimplifyResult res;
     res.vertices_in = live_vertices();
     res.faces_in = live_faces();
+    const bool capped = cap_ < std::numeric_limits<double>::infinity();
+    res.start_cap = capped ? cap_ : 0.0;
     std::size_t vertices = res.vertices_in;
     for (auto v : mesh_.vertices())
       if (!mesh_.status(v).deleted()) push(v.idx());
     const auto start = Clock::now();
     auto last_report = start;
-    while (!heap_.empty()) {
+    for (;;) {
       if (opt_.target_vertices && vertices <= opt_.target_vertices) break;
+      if (heap_.empty()) {
+        if (waiting_.empty()) break;
+        // Nothing left under the cap: raise it, and queue what now fits.
+        cap_ = std::max(2.0 * cap_, waiting_.top().cost);
+        ++res.cap_raises;
+        while (!waiting_.empty() && waiting_.top().cost <= cap_) {
+          const Candidate w = waiting_.top();
+          waiting_.pop();
+          if (w.version == version_[w.vertex]) push(w.vertex);
+        }
+        continue;
+      }
       const Candidate c = heap_.top();
       heap_.pop();
       if (c.version != version_[c.vertex] || mesh_.status(Mesh::VertexHandle(c.vertex)).deleted()) continue;
       const Mesh::HalfedgeHandle h(c.halfedge);
       if (!legal(h)) {
         push(c.vertex);
+        continue;
+      }
+      if (quadric_error(h) > cap_) {
+        // Over the cap now: its to-vertex absorbed a neighbour since it was
+        // queued (a quadric grows with every collapse into its vertex).
+        waiting_.push({quadric_error(h), c.vertex, c.halfedge, c.version});
         continue;
       }
       if (budget() > 0.0) {
@@ -92,6 +116,7 @@ class Simplifier {
       const int v1 = mesh_.to_vertex_handle(h).idx();
       std::vector<int> ring;
       for (auto q : mesh_.vv_range(Mesh::VertexHandle(v0))) ring.push_back(q.idx());
+      res.max_quadric_error = std::max(res.max_quadric_error, quadric_error(h));
       if (engine_) engine_->collapse(h);
       else mesh_.collapse(h);
       quadric_[v1] += quadric_[v0];
@@ -107,6 +132,7 @@ class Simplifier {
         }
       }
     }
+    res.final_cap = capped ? cap_ : 0.0;
     res.tracked_value = engine_ ? engine_->value() : -1.0;
     res.vertices_out = live_vertices();
     res.faces_out = live_faces();
@@ -181,6 +207,12 @@ class Simplifier {
       }
     }
     if (best_h < 0) return;
+    if (best > cap_) {
+      // Over the geometric cap: waits (no what-if) until the cap is raised
+      // or a neighbour's collapse queues the vertex again.
+      waiting_.push({best, v, best_h, version_[v]});
+      return;
+    }
     if (opt_.order == CollapseOrder::perceptual) {
       if (!engine_) return;
       const Msdm2Score after = engine_->score_after_collapse(Mesh::HalfedgeHandle(best_h));
@@ -198,7 +230,10 @@ class Simplifier {
   BoundingBox box_;
   std::vector<unsigned> version_;
   std::vector<Quadric> quadric_;
-  std::priority_queue<Candidate, std::vector<Candidate>, std::greater<Candidate>> heap_;
+  double cap_;
+  using Queue = std::priority_queue<Candidate, std::vector<Candidate>, std::greater<Candidate>>;
+  Queue heap_;
+  Queue waiting_;  // over the cap, by quadric error
 };
 
 }  // namespace
@@ -244,6 +279,12 @@ SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions
     }
     return msdm2(r, d, options.symmetric, options.msdm2).value;
   };
+  if (options.geometry_cap != 0.0) {
+    if (!(options.geometry_cap > 0.0 && std::isfinite(options.geometry_cap)))
+      throw Error("simplify: the geometry cap must be a positive number");
+    if (!options.target_vertices || options.order != CollapseOrder::perceptual)
+      throw Error("simplify: the geometry cap needs a target vertex count and the perceptual order");
+  }
   const double budget = options.metric == EngineMetric::msdm ? options.max_msdm : options.max_msdm2;
   // The engine's state has OpenMesh's halfedge order of the working mesh; the
   // rebuilt mesh (and the written file) has the order of a fresh build. Both
@@ -255,9 +296,20 @@ SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions
   const Mesh start = budget > 0.0 ? mesh : Mesh();
   SimplifyOptions attempt = options;
   SimplifyResult res;
+  double cap = std::numeric_limits<double>::infinity();
+  if (options.geometry_cap > 0.0) {
+    // The cap's unit: the largest quadric error plain quadric-order
+    // decimation to the same count needs (no metric: fast).
+    Mesh copy = mesh;
+    SimplifyOptions quadric = options;
+    quadric.order = CollapseOrder::quadric;
+    quadric.geometry_cap = quadric.max_msdm2 = quadric.max_msdm = 0.0;
+    quadric.progress = nullptr;
+    cap = options.geometry_cap * Simplifier(reference, copy, quadric).run().max_quadric_error;
+  }
   for (int run = 1;; ++run) {
     {
-      Simplifier s(reference, mesh, attempt);
+      Simplifier s(reference, mesh, attempt, cap);
       res = s.run();
     }
     mesh = rebuilt(mesh);

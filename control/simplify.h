@@ -40,6 +40,18 @@ struct SimplifyOptions {
   /// Stop at this many vertices (0: as few as the budget allows).
   std::size_t target_vertices = 0;
   Msdm2Options msdm2;  ///< MSDM2's options
+  /// Geometric cap of the perceptual order to a target count (0: none). With
+  /// F > 0, plain quadric-order decimation to target_vertices is run first,
+  /// and the perceptual order then only takes collapses whose quadric error
+  /// (Garland-Heckbert: the accumulated area-weighted plane quadrics, at the
+  /// kept vertex) is at most F times the largest one that run made. When no
+  /// collapse is left under the cap before the target, the cap is doubled
+  /// (or raised to the least error waiting, if larger). A trade-off: the
+  /// collapses are still ranked by the perceptual cost, among the
+  /// geometrically mild ones, which keeps the surface closer to the input
+  /// (Hausdorff distance) for a somewhat higher score. Needs target_vertices
+  /// and the perceptual order.
+  double geometry_cap = 0.0;
   /// Called now and then with (vertices left, current score).
   std::function<void(std::size_t, double)> progress;
 };
@@ -54,6 +66,13 @@ struct SimplifyResult {
   /// Simplification runs made: 1, or more when the re-measured score of a run
   /// exceeded the budget (see simplify()).
   int runs = 1;
+  /// With geometry_cap: the cap's starting and final values (quadric
+  /// errors), and how many times it was raised. The largest quadric error
+  /// of a collapse made is at most `final_cap`.
+  double start_cap = 0.0, final_cap = 0.0;
+  std::size_t cap_raises = 0;
+  /// The largest quadric error of a collapse made (0 when none).
+  double max_quadric_error = 0.0;
 };
 
 /// Simplifies `mesh` (which starts as a copy of `reference`, or any earlier
@@ -69,10 +88,10 @@ struct SimplifyResult {
 /// rebuild changes: a run whose re-measured score exceeds the budget is
 /// repeated with the budget lowered by twice the excess, up to 4 runs; the
 /// caller checks `value` against the budget. Throws msdm::Error as msdm2() or
-/// msdm(), and when the options mix the metrics (a budget of the other
-/// metric, `symmetric` with MSDM). At the end the mesh is rebuilt from its
+/// msdm(), when the options mix the metrics (a budget of the other metric,
+/// `symmetric` with MSDM), and when geometry_cap is set without a target
+/// count or with the quadric order. At the end the mesh is rebuilt from its
 /// live vertices and faces, in their order.
-/// Throws msdm::Error as msdm2().
 SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions& options);
 
 }  // namespace msdm

@@ -2,6 +2,7 @@
 // modules and the `msdm simplify` command-line contract (issue 3).
 #include "control/decimater_modules.h"
 #include "control/simplify.h"
+#include "metric/baselines.h"
 #include "metric/engine.h"
 #include "metric/mesh_io.h"
 #include "metric/msdm2.h"
@@ -193,6 +194,67 @@ TEST_CASE("simplify: a target count is reached; boundaries stay, no normal flips
   }
 }
 
+TEST_CASE("simplify: the geometry cap bounds every collapse's quadric error and keeps the shape closer") {
+  const Mesh reference = bumpy_sphere(3);  // 642 vertices
+  SimplifyOptions opt;
+  opt.target_vertices = 120;
+  auto run = [&](CollapseOrder order, double cap, Mesh* out) {
+    SimplifyOptions o = opt;
+    o.order = order;
+    o.geometry_cap = cap;
+    *out = reference;
+    return simplify(reference, *out, o);
+  };
+  Mesh plain, quadric, capped, loose;
+  const SimplifyResult p = run(CollapseOrder::perceptual, 0.0, &plain);
+  const SimplifyResult q = run(CollapseOrder::quadric, 0.0, &quadric);
+  const SimplifyResult c = run(CollapseOrder::perceptual, 0.5, &capped);
+  const SimplifyResult l = run(CollapseOrder::perceptual, 1e12, &loose);
+  CHECK(p.start_cap == 0.0);
+  CHECK(p.final_cap == 0.0);
+  CHECK(q.max_quadric_error > 0.0);
+  // The cap's unit is the largest quadric error of quadric-order decimation
+  // to the same count; the cap only grows, and bounds every collapse made.
+  CHECK(c.start_cap == 0.5 * q.max_quadric_error);
+  CHECK(c.final_cap >= c.start_cap);
+  CHECK((c.cap_raises == 0) == (c.final_cap == c.start_cap));
+  CHECK(c.max_quadric_error <= c.final_cap);
+  CHECK(c.vertices_out == 120);
+  CHECK(c.value == from_scratch(reference, capped));
+  // Without the cap, the perceptual order makes collapses far beyond it.
+  CHECK(p.max_quadric_error > c.final_cap);
+  // A cap that never binds changes nothing.
+  CHECK(l.cap_raises == 0);
+  CHECK(l.value == p.value);
+  REQUIRE(loose.n_vertices() == plain.n_vertices());
+  bool same = true;
+  for (auto v : plain.vertices()) same = same && plain.point(v) == loose.point(v);
+  CHECK(same);
+  // The point of it: nearer the input's shape than the uncapped order, for a
+  // higher (worse) score.
+  const Surface r = Surface::from_mesh(reference);
+  const double h_plain = hausdorff(r, Surface::from_mesh(plain)).symmetric.rms;
+  const double h_capped = hausdorff(r, Surface::from_mesh(capped)).symmetric.rms;
+  MESSAGE("120 vertices: MSDM2 " << p.value << " -> " << c.value << " with the cap; Hausdorff RMS " << h_plain
+                                 << " -> " << h_capped);
+  CHECK(h_capped < h_plain);
+  CHECK(c.value >= p.value);
+
+  // Refused: no target count, the quadric order, a non-positive factor.
+  SimplifyOptions bad;
+  bad.geometry_cap = 0.5;
+  bad.max_msdm2 = 0.3;
+  Mesh m = reference;
+  CHECK_THROWS_AS(simplify(reference, m, bad), Error);
+  bad.max_msdm2 = 0.0;
+  bad.target_vertices = 100;
+  bad.order = CollapseOrder::quadric;
+  CHECK_THROWS_AS(simplify(reference, m, bad), Error);
+  bad.order = CollapseOrder::perceptual;
+  bad.geometry_cap = -1.0;
+  CHECK_THROWS_AS(simplify(reference, m, bad), Error);
+}
+
 TEST_CASE("decimater modules: combined with OpenMesh's quadric and normal-flipping modules, the engine stays exact") {
   const Mesh reference = bumpy_sphere(3);
   SUBCASE("binary budget module") {
@@ -269,6 +331,16 @@ TEST_CASE("msdm simplify: JSON contract, and compare on the written file gives t
   REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --target-ratio 0.5 --order quadric --json", &o) == 0);
   CHECK(json::parse(o)["vertices"]["output"] == 321);
   CHECK(json::parse(o)["budget"].is_null());
+
+  REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --target-vertices 200 --geometry-cap 0.5 --json", &o) ==
+          0);
+  const json g = json::parse(o);
+  CHECK(g["vertices"]["output"] == 200);
+  CHECK(g["geometry_cap"]["factor"] == 0.5);
+  CHECK(g["geometry_cap"]["max_quadric_error"].get<double>() <= g["geometry_cap"]["final"].get<double>());
+  CHECK(g["geometry_cap"]["start"].get<double>() > 0.0);
+  REQUIRE(test::run_tool("compare \"" + in + "\" \"" + out + "\" --json", &c) == 0);
+  CHECK(json::parse(c)["value"].get<double>() == g["value"].get<double>());
 }
 
 TEST_CASE("msdm simplify: usage errors exit 2, refused requests exit 1 with one line, inputs never overwritten") {
@@ -286,6 +358,11 @@ TEST_CASE("msdm simplify: usage errors exit 2, refused requests exit 1 with one 
   CHECK(load_mesh(in).n_vertices() == 162);
   CHECK(test::run_tool("simplify missing.off out.off --target-ratio 0.5", &o, &e) == 1);
   CHECK(test::run_tool("simplify \"" + in + "\" out.off --target-ratio 1.5", &o, &e) == 2);
+  CHECK(test::run_tool("simplify \"" + in + "\" out.off --max-msdm2 0.2 --geometry-cap 0.5", &o, &e) == 2);
+  CHECK(e.find("--geometry-cap") != std::string::npos);
+  CHECK(test::run_tool("simplify \"" + in + "\" out.off --target-ratio 0.5 --order quadric --geometry-cap 0.5", &o,
+                       &e) == 2);
+  CHECK(test::run_tool("simplify \"" + in + "\" out.off --target-ratio 0.5 --geometry-cap -1", &o, &e) == 2);
 }
 
 TEST_CASE("msdm simplify: a budget below the input's own score is refused, nothing written") {

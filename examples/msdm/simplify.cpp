@@ -28,6 +28,7 @@ struct SimplifyCli {
   long long target_vertices = -1;
   std::string order = "perceptual";
   bool symmetric = false;
+  double geometry_cap = 0;
   int threads = 0;
   bool json = false;
 };
@@ -41,6 +42,8 @@ int run(const SimplifyCli& o) {
   // A count with no --metric orders by MSDM2; --max-mos without a calibration
   // file is an MSDM budget through the seed's curve (eq. 17).
   const ScoreBudget b = resolve_budget(o.budget, ScoreMetric::msdm2);
+  if (o.geometry_cap > 0 && (targets == 0 || o.order == "quadric"))
+    throw UsageError("--geometry-cap needs --target-vertices or --target-ratio, and the perceptual order");
   if (o.symmetric && b.metric != ScoreMetric::msdm2)
     throw UsageError("--symmetric is a mode of MSDM2 (MSDM's projection mode has one direction)");
   ensure_not_input(o.output, {o.input});
@@ -48,6 +51,7 @@ int run(const SimplifyCli& o) {
   SimplifyOptions opt;
   opt.order = o.order == "quadric" ? CollapseOrder::quadric : CollapseOrder::perceptual;
   opt.symmetric = o.symmetric;
+  opt.geometry_cap = o.geometry_cap;
   opt.msdm2.threads = o.threads;
   opt.msdm.threads = o.threads;
   opt.metric = b.metric == ScoreMetric::msdm ? EngineMetric::msdm : EngineMetric::msdm2;
@@ -102,6 +106,12 @@ int run(const SimplifyCli& o) {
     j["order"] = o.order;
     j["refused_by_budget"] = res.refused_by_budget;
     j["runs"] = res.runs;
+    if (o.geometry_cap > 0)
+      j["geometry_cap"] = {{"factor", o.geometry_cap},
+                           {"start", res.start_cap},
+                           {"final", res.final_cap},
+                           {"raises", res.cap_raises},
+                           {"max_quadric_error", res.max_quadric_error}};
     std::cout << j.dump() << "\n";
   } else {
     std::cout << fmt::format("{} -> {}\n", o.input, o.output);
@@ -111,6 +121,9 @@ int run(const SimplifyCli& o) {
     std::cout << fmt::format("{:<9} {:.17g}{}\n", metric, value,
                              budget > 0 ? fmt::format(" (budget {:g})", budget) : std::string());
     std::cout << fmt::format("collapses {} ({} order)\n", res.collapses, o.order);
+    if (o.geometry_cap > 0)
+      std::cout << fmt::format("geometry  quadric error cap {:.6g} -> {:.6g} ({} raises), largest made {:.6g}\n",
+                               res.start_cap, res.final_cap, res.cap_raises, res.max_quadric_error);
     std::cout << fmt::format("time      {:.3f} s\n", seconds);
   }
   return 0;
@@ -130,6 +143,10 @@ std::function<int()> add_simplify(CLI::App& app) {
       ->check(CLI::IsMember({"perceptual", "quadric"}));
   c->add_flag("--symmetric", o->symmetric,
               "budget, order and report by the symmetric MSDM2 (mean of both directions)");
+  c->add_option("--geometry-cap", o->geometry_cap,
+                "perceptual order among collapses of quadric error at most F times the largest that quadric "
+                "decimation to the same count makes (closer to the input's shape; needs --target-*)")
+      ->check(CLI::PositiveNumber);
   add_budget_metric(*c, o->budget, "--target-*", ScoreMetric::msdm2);
   c->add_option("--threads", o->threads, "threads (default: all cores)")->check(CLI::Range(0, 1024));
   c->add_flag("--json", o->json, "print one JSON object");
