@@ -33,7 +33,7 @@
 //   --msdm PATH       the msdm tool (default: the one built with this)
 //   --ratios LIST     comma-separated vertex ratios (default 0.25,0.10,0.05)
 //   --methods LIST    of openmesh,meshopt,cgal,ours,ours-quadric,ours-symmetric,ours-cap (default all
-//                     but ours-symmetric and ours-cap; ours-cap is `--geometry-cap 0.5`)
+//                     but ours-symmetric and ours-cap; ours-cap is `--geometry-cap 0.25`)
 //   --speed-runs N    runs of each side in the speed test (default 3; 0: no speed test)
 //   --ours-timeout S  kill a `msdm simplify` run after S seconds (default 600; 0: never); a
 //                     mesh's later (smaller) targets of that order are then skipped
@@ -153,7 +153,7 @@ const std::map<std::string, std::vector<std::string>>& ours_flags() {
       {"ours", {}},
       {"ours-quadric", {"--order", "quadric"}},
       {"ours-symmetric", {"--symmetric"}},
-      {"ours-cap", {"--geometry-cap", "0.5"}}};
+      {"ours-cap", {"--geometry-cap", "0.25"}}};
   return flags;
 }
 bool is_ours(const std::string& m) { return ours_flags().count(m) != 0; }
@@ -292,7 +292,7 @@ std::string method_label(const std::string& m) {
   if (m == "cgal") return "CGAL Garland-Heckbert";
   if (m == "ours") return "ours";
   if (m == "ours-symmetric") return "ours --symmetric";
-  if (m == "ours-cap") return "ours --geometry-cap 0.5";
+  if (m == "ours-cap") return "ours --geometry-cap 0.25";
   return "ours --order quadric";
 }
 
