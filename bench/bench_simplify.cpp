@@ -526,7 +526,8 @@ int main(int argc, char** argv) {
   for (const auto& [m, why] : unavailable) std::cout << "\n" << method_label(m) << ": not available (" << why << ")\n";
 
   // Targets: the lowest MSDM2 at every count, Hausdorff RMS within 1.5x of
-  // the best. One row per variant of ours: its MSDM2 against the peers'
+  // the best. One row per perceptual variant of ours (the quadric order
+  // makes no claim to the lowest score): its MSDM2 against the peers'
   // lowest, its Hausdorff RMS against the best of every method.
   if (!quality.empty()) {
     std::cout << "\n| mesh | target | ours | ours MSDM2 | peers' lowest MSDM2 | best Hausdorff RMS | ours / best "

@@ -96,10 +96,11 @@ class Simplifier {
         push(c.vertex);
         continue;
       }
-      if (quadric_error(h) > cap_) {
+      const double error = quadric_error(h);
+      if (error > cap_) {
         // Over the cap now: its to-vertex absorbed a neighbour since it was
         // queued (a quadric grows with every collapse into its vertex).
-        waiting_.push({quadric_error(h), c.vertex, c.halfedge, c.version});
+        waiting_.push({error, c.vertex, c.halfedge, c.version});
         continue;
       }
       if (budget() > 0.0) {
@@ -116,7 +117,7 @@ class Simplifier {
       const int v1 = mesh_.to_vertex_handle(h).idx();
       std::vector<int> ring;
       for (auto q : mesh_.vv_range(Mesh::VertexHandle(v0))) ring.push_back(q.idx());
-      res.max_quadric_error = std::max(res.max_quadric_error, quadric_error(h));
+      res.max_quadric_error = std::max(res.max_quadric_error, error);
       if (engine_) engine_->collapse(h);
       else mesh_.collapse(h);
       quadric_[v1] += quadric_[v0];

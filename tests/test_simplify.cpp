@@ -194,6 +194,28 @@ TEST_CASE("simplify: a target count is reached; boundaries stay, no normal flips
   }
 }
 
+TEST_CASE("simplify: quadrics are area-weighted, so their errors scale as the fourth power of the size") {
+  // A face's plane quadric weighted by its area (Garland-Heckbert) gives
+  // area * distance^2: scaling the mesh by 2 multiplies every error by 16
+  // exactly (powers of two round exactly) and leaves the order unchanged;
+  // unweighted quadrics would give 4.
+  const Mesh reference = bumpy_sphere(3);
+  Mesh doubled = reference;
+  for (auto v : doubled.vertices()) doubled.point(v) *= 2.0;
+  SimplifyOptions opt;
+  opt.order = CollapseOrder::quadric;
+  opt.target_vertices = 200;
+  Mesh a = reference, b = doubled;
+  const SimplifyResult ra = simplify(reference, a, opt);
+  const SimplifyResult rb = simplify(doubled, b, opt);
+  REQUIRE(ra.max_quadric_error > 0.0);
+  CHECK(rb.max_quadric_error == 16.0 * ra.max_quadric_error);
+  REQUIRE(a.n_vertices() == b.n_vertices());
+  bool same = true;
+  for (auto v : a.vertices()) same = same && b.point(v) == 2.0 * a.point(v);
+  CHECK(same);
+}
+
 TEST_CASE("simplify: the geometry cap bounds every collapse's quadric error and keeps the shape closer") {
   const Mesh reference = bumpy_sphere(3);  // 642 vertices
   SimplifyOptions opt;
