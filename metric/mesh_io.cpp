@@ -189,6 +189,13 @@ class TextCursor {
     return text_.substr(start, pos_ - start);
   }
 
+  /// The characters up to the next white space or '#' comment.
+  std::string_view token() {
+    const std::size_t start = pos_;
+    while (pos_ < text_.size() && !is_space(text_[pos_]) && text_[pos_] != '#') ++pos_;
+    return text_.substr(start, pos_ - start);
+  }
+
   /// An optional sign and the digits after it.
   std::string_view integer_run() {
     const std::size_t start = pos_;
@@ -341,10 +348,14 @@ struct OffHeader {
 std::uint64_t off_header_count(const std::string& path, TextCursor& c, const char* what) {
   c.skip_space();
   if (c.at_end()) fail(path, std::string("truncated OFF header: no ") + what + " count");
-  const std::string_view w = c.integer_run();
+  // The whole token up to white space or a comment, digits only ("3.5",
+  // "-3" or "+3" are no count).
+  const std::string_view w = c.token();
   std::int64_t n = 0;
-  if (!parse_integer(w, n) || n < 0 || n > std::numeric_limits<int>::max())
-    fail(path, std::string("bad ") + what + " count " + shown(w.empty() ? c.word() : w) + " in the OFF header");
+  const bool digits =
+      std::all_of(w.begin(), w.end(), [](char ch) { return std::isdigit(static_cast<unsigned char>(ch)) != 0; });
+  if (!digits || !parse_integer(w, n) || n > std::numeric_limits<int>::max())
+    fail(path, std::string("bad ") + what + " count " + shown(w) + " in the OFF header");
   return static_cast<std::uint64_t>(n);
 }
 
@@ -379,7 +390,9 @@ OffHeader parse_off_header(const std::string& path, const std::string& text) {
   if (k != "OFF") fail(path, "does not start with an OFF header (found " + shown(keyword) + ")");
 
   c.skip_space_and_comments();
-  if (!c.at_end() && !std::isdigit(static_cast<unsigned char>(c.peek()))) {
+  // A word after the keyword can only be BINARY; anything else is read as
+  // the counts (which then names what is wrong with them).
+  if (!c.at_end() && std::isalpha(static_cast<unsigned char>(c.peek()))) {
     const std::string_view b = c.alnum_run();
     if (b != "BINARY") fail(path, "unexpected " + shown(b) + " after the OFF keyword");
     h.binary = true;

@@ -615,6 +615,26 @@ TEST_CASE("no vertices or no faces are refused") {
   }
 }
 
+TEST_CASE("bad counts in an OFF header are named") {
+  const std::string dir = fresh_dir("io_off_counts");
+  // file, contents, what the message must name
+  const std::vector<std::array<std::string, 3>> files = {
+      {"negative.off", "OFF\n-3 1 0\n", "bad vertex count '-3'"},
+      {"signed.off", "OFF\n+3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "bad vertex count '+3'"},
+      {"fraction.off", "OFF\n3.5 1 0\n", "bad vertex count '3.5'"},
+      {"huge.off", "OFF\n99999999999999999999 1 0\n", "bad vertex count '99999999999999999999'"},
+      {"face.off", "OFF\n3 -1 0\n", "bad face count '-1'"},
+      {"word.off", "OFF\nthree 1 0\n", "'three'"},
+  };
+  for (const auto& [name, bytes, named] : files) {
+    CAPTURE(name);
+    write_file(dir + "/" + name, bytes);
+    const std::string what = load_error(dir + "/" + name);
+    CAPTURE(what);
+    CHECK(what.find(named) != std::string::npos);
+  }
+}
+
 TEST_CASE("out-of-range and malformed face indices are refused") {
   const std::string dir = fresh_dir("io_indices");
   std::string binary = ply_binary_header(3, 1);
