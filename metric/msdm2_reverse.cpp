@@ -250,12 +250,4 @@ void Msdm2ReverseTracker::rollback() {
   j = Impl::Journal{};
 }
 
-Msdm2Direction Msdm2ReverseTracker::result() const {
-  Msdm2Direction out;
-  out.value = value_;
-  out.local = local_;
-  out.samples = samples_;
-  return out;
-}
-
 }  // namespace msdm

@@ -16,7 +16,7 @@
 
 namespace msdm {
 
-class Msdm2ReverseTracker {
+class Msdm2ReverseTracker : public Msdm2DirectionState {
  public:
   /// MSDM2 iterating the vertices of `reference` against `degraded`, whose
   /// live triangles are those f with alive[f] != 0 (alive empty: all). maxdim
@@ -37,20 +37,13 @@ class Msdm2ReverseTracker {
   void begin_trial();
   void rollback();
 
-  double value() const { return value_; }
-  double pooled_sum() const { return pooled_sum_; }
-  std::size_t counted() const { return counted_; }      ///< non-isolated vertices of R
-  const std::vector<double>& local() const { return local_; }  ///< per vertex of R
-  std::size_t samples() const { return samples_; }
-  Msdm2Direction result() const;
+  // value(), pooled_sum(), counted(), local(), samples(), result(): of R's
+  // vertices (Msdm2DirectionState).
 
  private:
   void full_evaluation();
   struct Impl;
   std::unique_ptr<Impl> impl_;
-  double value_ = 0.0, pooled_sum_ = 0.0;
-  std::size_t counted_ = 0, samples_ = 0;
-  std::vector<double> local_;
 };
 
 }  // namespace msdm

@@ -278,12 +278,4 @@ void Msdm2Tracker::rollback() {
   j = Impl::Journal{};
 }
 
-Msdm2Direction Msdm2Tracker::result() const {
-  Msdm2Direction out;
-  out.value = value_;
-  out.local = local_;
-  out.samples = samples_;
-  return out;
-}
-
 }  // namespace msdm

@@ -27,7 +27,33 @@ struct SurfaceEdit {
   std::vector<int> removed;          ///< vertices that left the surface (now isolated; their point is kept)
 };
 
-class Msdm2Tracker {
+/// What either MSDM2 tracker (Msdm2Tracker, Msdm2ReverseTracker) exposes of
+/// the direction it follows: the value, the pooled sum it comes from, the
+/// local values and the window samples of the current state.
+class Msdm2DirectionState {
+ public:
+  double value() const { return value_; }                  ///< (mean of local^3)^(1/3)
+  double pooled_sum() const { return pooled_sum_; }        ///< sum of local^3 over the counted vertices
+  std::size_t counted() const { return counted_; }         ///< non-isolated vertices of the walked surface
+  const std::vector<double>& local() const { return local_; }  ///< per vertex of the walked surface
+  std::size_t samples() const { return samples_; }         ///< window samples of the current state, all scales
+
+  /// The result in the shape of msdm2_direction().
+  Msdm2Direction result() const {
+    Msdm2Direction out;
+    out.value = value_;
+    out.local = local_;
+    out.samples = samples_;
+    return out;
+  }
+
+ protected:
+  double value_ = 0.0, pooled_sum_ = 0.0;
+  std::size_t counted_ = 0, samples_ = 0;
+  std::vector<double> local_;
+};
+
+class Msdm2Tracker : public Msdm2DirectionState {
  public:
   /// `reference` must outlive the tracker; `degraded` is read at every update
   /// (the caller edits it and describes the edit). With `incremental` off, the
@@ -46,23 +72,13 @@ class Msdm2Tracker {
   void begin_trial();
   void rollback();
 
-  double value() const { return value_; }                  ///< (mean of local^3)^(1/3)
-  double pooled_sum() const { return pooled_sum_; }        ///< sum of local^3 over the counted vertices
-  std::size_t counted() const { return counted_; }         ///< non-isolated vertices of D
-  const std::vector<double>& local() const { return local_; }
-  std::size_t samples() const { return samples_; }         ///< window samples of the current state, all scales
   double maxdim() const { return maxdim_; }
-
-  /// The result in the shape of msdm2_direction().
-  Msdm2Direction result() const;
 
  private:
   void full_evaluation();
   struct Impl;
   std::unique_ptr<Impl> impl_;
-  double value_ = 0.0, pooled_sum_ = 0.0, maxdim_ = 0.0;
-  std::size_t counted_ = 0, samples_ = 0;
-  std::vector<double> local_;
+  double maxdim_ = 0.0;
 };
 
 }  // namespace msdm
