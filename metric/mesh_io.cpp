@@ -196,14 +196,6 @@ class TextCursor {
     return text_.substr(start, pos_ - start);
   }
 
-  /// An optional sign and the digits after it.
-  std::string_view integer_run() {
-    const std::size_t start = pos_;
-    if (pos_ < text_.size() && (text_[pos_] == '+' || text_[pos_] == '-')) ++pos_;
-    while (pos_ < text_.size() && std::isdigit(static_cast<unsigned char>(text_[pos_]))) ++pos_;
-    return text_.substr(start, pos_ - start);
-  }
-
   std::string_view alnum_run() {
     const std::size_t start = pos_;
     while (pos_ < text_.size() && std::isalnum(static_cast<unsigned char>(text_[pos_]))) ++pos_;
