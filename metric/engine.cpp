@@ -1,6 +1,8 @@
 #include "metric/engine.h"
+#include "metric/parallel.h"
 
 #include <algorithm>
+#include <exception>
 #include <limits>
 
 namespace msdm {
@@ -87,6 +89,7 @@ Msdm2Engine::Msdm2Engine(const Mesh& reference, Mesh& working, const Msdm2Option
   index_faces(working, d_, alive_);
   if (sides != Msdm2Sides::backward) tracker_ = std::make_unique<Msdm2Tracker>(r_, d_, options, true);
   if (sides != Msdm2Sides::forward) backward_ = std::make_unique<Msdm2ReverseTracker>(r_, d_, alive_, options);
+  threads_ = resolve_threads(options.threads);
 }
 
 Msdm2Engine::Msdm2Engine(const Mesh& reference, Mesh& working, const MsdmOptions& options)
@@ -147,6 +150,31 @@ std::size_t Msdm2Engine::samples() const {
 }
 
 void Msdm2Engine::update(const SurfaceEdit& edit) {
+  if (tracker_ && backward_ && threads_ > 1) {
+    // Both directions: each on a thread of its own (the two trackers share
+    // only what they read, D and R), rather than one after the other, each
+    // with a team for its windows: an update is too short for a team to pay.
+    // The same values: each tracker's results do not depend on its threads.
+    std::exception_ptr failure[2];
+#pragma omp parallel sections num_threads(2)
+    {
+#pragma omp section
+      try {
+        tracker_->update(edit);
+      } catch (...) {
+        failure[0] = std::current_exception();
+      }
+#pragma omp section
+      try {
+        backward_->update(edit, faces_);
+      } catch (...) {
+        failure[1] = std::current_exception();
+      }
+    }
+    for (const std::exception_ptr& f : failure)
+      if (f) std::rethrow_exception(f);
+    return;
+  }
   if (tracker_) tracker_->update(edit);
   if (backward_) backward_->update(edit, faces_);
   if (msdm_) msdm_->update(edit, faces_);

@@ -124,6 +124,7 @@ class Msdm2Engine {
   std::vector<std::pair<int, int>> saved_ranges_;          // what-if: the rings it overwrites
   std::vector<std::array<int, 3>> saved_triangles_;        // what-if: the triangles it rewrites
   std::size_t compacted_size_ = 0;  // live halfedges at the last compaction check
+  int threads_ = 1;                 // MSDM2: the options' threads (resolved)
 };
 
 }  // namespace msdm

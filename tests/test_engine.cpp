@@ -266,6 +266,47 @@ TEST_CASE("engine: symmetric MSDM2, 1,000 random edits on a real mesh equal from
   random_edits(reference, reference, 1000, 100, 0.002, 17, Msdm2Sides::symmetric);
 }
 
+TEST_CASE("engine: symmetric, the same state bit for bit on 1 and 2 threads through 300 random edits") {
+  // With 2 threads the two directions update concurrently, each on a thread
+  // of its own; with 1, one after the other. Nothing may depend on which.
+  const Mesh reference = test::make_sphere(1.0, 3);
+  Mesh working1 = reference, working2 = reference;
+  Msdm2Options one, two;
+  one.threads = 1;
+  two.threads = 2;
+  Msdm2Engine engine1(reference, working1, one, Msdm2Sides::symmetric);
+  Msdm2Engine engine2(reference, working2, two, Msdm2Sides::symmetric);
+  std::mt19937 rng1(5), rng2(5);
+  int collapses = 0, moves = 0;
+  for (int e = 0; e < 300; ++e) {
+    if (e % 3 != 0) {
+      const Mesh::HalfedgeHandle h1 = random_collapse(working1, rng1), h2 = random_collapse(working2, rng2);
+      REQUIRE(h1 == h2);
+      if (!h1.is_valid()) continue;
+      if (e % 10 == 1) CHECK(engine1.score_after_collapse(h1).value == engine2.score_after_collapse(h2).value);
+      engine1.collapse(h1);
+      engine2.collapse(h2);
+      ++collapses;
+    } else {
+      const std::vector<int> m1 = random_move(working1, rng1, 0.002), m2 = random_move(working2, rng2, 0.002);
+      REQUIRE(m1 == m2);
+      engine1.moved(m1);
+      engine2.moved(m2);
+      ++moves;
+    }
+    const Msdm2Score s1 = engine1.score(), s2 = engine2.score();
+    REQUIRE(s1.forward == s2.forward);
+    REQUIRE(s1.backward == s2.backward);
+    REQUIRE(s1.pooled_sum == s2.pooled_sum);
+  }
+  CHECK(engine1.local() == engine2.local());
+  CHECK(engine1.backward_local() == engine2.backward_local());
+  CHECK(engine1.samples() == engine2.samples());
+  CHECK(engine1.value() > 0.0);
+  MESSAGE("edits: " << collapses << " collapses, " << moves << " moves");
+  CHECK(collapses + moves >= 250);
+}
+
 TEST_CASE("engine: symmetric, zero self-distance and a moved vertex seen by both directions") {
   const Mesh reference = test::make_sphere(1.0, 3);
   Mesh working = reference;
