@@ -150,11 +150,13 @@ std::size_t Msdm2Engine::samples() const {
 }
 
 void Msdm2Engine::update(const SurfaceEdit& edit) {
-  if (tracker_ && backward_ && threads_ > 1) {
+  if (tracker_ && backward_ && (threads_ == 2 || threads_ == 3)) {
     // Both directions: each on a thread of its own (the two trackers share
     // only what they read, D and R), rather than one after the other, each
-    // with a team for its windows: an update is too short for a team to pay.
-    // The same values: each tracker's results do not depend on its threads.
+    // with a team for its windows: an update is too short for a team of two
+    // to pay (measured on 2 cores: bench/RESULTS.md). With 4 threads or more
+    // each direction keeps its team. The same values either way: each
+    // tracker's results do not depend on its threads.
     std::exception_ptr failure[2];
 #pragma omp parallel sections num_threads(2)
     {
