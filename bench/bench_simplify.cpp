@@ -290,10 +290,11 @@ std::string method_label(const std::string& m) {
   if (m == "openmesh") return "OpenMesh quadric";
   if (m == "meshopt") return "meshopt_simplify";
   if (m == "cgal") return "CGAL Garland-Heckbert";
-  if (m == "ours") return "ours";
-  if (m == "ours-symmetric") return "ours --symmetric";
-  if (m == "ours-cap") return "ours --geometry-cap 0.25";
-  return "ours --order quadric";
+  // A variant of ours: the tool's flags it adds (ours_flags, the one place
+  // they are written).
+  std::string label = "ours";
+  for (const std::string& flag : ours_flags().at(m)) label += " " + flag;
+  return label;
 }
 
 struct QualityRow {
