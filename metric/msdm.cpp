@@ -520,7 +520,19 @@ double detail::lmsdm(const MsdmTerms& t, const MsdmWeights& w) {
   return std::cbrt(w.alpha * t.L3 + w.beta * t.C3 + w.gamma * t.S3);  // eq. 14, a = 3
 }
 
+void detail::check_options(const MsdmOptions& opt) {
+  const MsdmWeights& w = opt.weights;
+  const auto weight_ok = [](double v) { return std::isfinite(v) && v >= 0.0; };
+  if (!weight_ok(w.alpha) || !weight_ok(w.beta) || !weight_ok(w.gamma) || !(w.alpha + w.beta + w.gamma > 0.0))
+    throw Error("MSDM: the weights must be finite, non-negative and not all 0");
+  const auto radius_ok = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!radius_ok(opt.curvature_radius) || !radius_ok(opt.window_radius) ||
+      (opt.gaussian && !radius_ok(opt.gaussian_sigma)))
+    throw Error("MSDM: the curvature radius, the window radius and the Gaussian sigma must be positive");
+}
+
 MsdmResult msdm(const Surface& x, const Surface& y, const MsdmOptions& opt) {
+  detail::check_options(opt);
   if (!opt.project && !same_connectivity(x, y))
     throw Error("MSDM needs two meshes of the same connectivity (" + std::to_string(x.vertex_count()) +
                 " vertices / " + std::to_string(x.face_count()) + " faces against " +

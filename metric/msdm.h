@@ -93,6 +93,10 @@ class MsdmScratch {
 MsdmTerms msdm_terms(const Surface& x, const std::vector<double>& kx, const Surface& y, const std::vector<double>& ky,
                      int v, const SurfacePoint* projection, double rw, double sigma, MsdmScratch& scratch);
 
+/// Throws msdm::Error unless the weights are finite, non-negative and not all
+/// 0, and the radii (and the Gaussian sigma, when used) finite and positive.
+void check_options(const MsdmOptions& options);
+
 /// LMSDM of eq. 14 (a = 3) from the terms.
 double lmsdm(const MsdmTerms& terms, const MsdmWeights& weights);
 

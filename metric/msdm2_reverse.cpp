@@ -69,7 +69,7 @@ Msdm2ReverseTracker::Msdm2ReverseTracker(const Surface& reference, const Surface
                                          const std::vector<char>& alive, const Msdm2Options& options)
     : impl_(std::make_unique<Impl>(reference, degraded, alive, options)) {
   Impl& m = *impl_;
-  if (options.scales < 1) throw Error("MSDM2 needs at least one scale");
+  if (options.scales < 1 || options.scales > 64) throw Error("MSDM2 takes 1 to 64 scales");
   if (reference.face_count() == 0 || degraded.face_count() == 0) throw Error("MSDM2: a mesh has no face");
   m.scales = options.scales;
   m.threads = resolve_threads(options.threads);

@@ -71,7 +71,7 @@ Msdm2Tracker::Msdm2Tracker(const Surface& reference, const Surface& degraded, co
                            bool incremental)
     : impl_(std::make_unique<Impl>(reference, degraded, options, incremental)) {
   Impl& m = *impl_;
-  if (options.scales < 1) throw Error("MSDM2 needs at least one scale");
+  if (options.scales < 1 || options.scales > 64) throw Error("MSDM2 takes 1 to 64 scales");
   if (reference.face_count() == 0 || degraded.face_count() == 0) throw Error("MSDM2: a mesh has no face");
   m.scales = options.scales;
   m.threads = resolve_threads(options.threads);

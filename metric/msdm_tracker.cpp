@@ -79,6 +79,7 @@ struct MsdmTracker::Impl {
 MsdmTracker::MsdmTracker(const Surface& reference, const Surface& degraded, const std::vector<char>& alive,
                          const MsdmOptions& options)
     : impl_(std::make_unique<Impl>(reference, degraded, alive, options)) {
+  detail::check_options(options);
   Impl& m = *impl_;
   m.opt.project = true;
   m.threads = resolve_threads(options.threads);

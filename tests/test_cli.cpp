@@ -1,5 +1,8 @@
 // The `msdm compare` command-line contract (issue: command-line contract).
 #include "metric/mesh_io.h"
+#include "metric/msdm.h"
+#include "metric/msdm2.h"
+#include "metric/surface.h"
 #include "support.h"
 
 #include <doctest/doctest.h>
@@ -7,6 +10,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <vector>
 
 using namespace msdm;
 using nlohmann::json;
@@ -93,6 +98,64 @@ TEST_CASE("exit codes: 2 for usage errors, 1 for bad input") {
   std::ofstream(empty).close();
   CHECK(test::run_tool("compare \"" + empty + "\" \"" + files().same + "\"", nullptr, &err) == 1);
   CHECK(lines_of(err) == 1);
+}
+
+TEST_CASE("numbers that are not finite are refused as usage errors, naming the option") {
+  // CLI11 reads "nan" and "inf" as numbers; NAN is also the budgets' "not
+  // given", so "--max-msdm2 nan" used to be reported as a missing budget, and
+  // "--weights nan,..." printed MSDM nan with exit code 0.
+  const std::string ref = "\"" + files().ref + "\"", same = "\"" + files().same + "\"";
+  const std::string out = "\"" + test::temp_path("cli_nonfinite.off") + "\"";
+  struct Case {
+    std::string args, names;
+  };
+  const std::vector<Case> cases = {
+      {"compare " + ref + " " + same + " --metric msdm --weights nan,0.4,0.2", "--weights"},
+      {"compare " + ref + " " + same + " --metric msdm --weights inf,0.4,0.2", "--weights"},
+      {"compare " + ref + " " + same + " --metric msdm --weights 0.4x,0.4,0.2", "--weights"},
+      {"compare " + ref + " " + same + " --map " + out + " --map-range 0,inf", "--map-range"},
+      {"simplify " + ref + " " + out + " --max-msdm2 nan", "--max-msdm2"},
+      {"simplify " + ref + " " + out + " --max-msdm inf", "--max-msdm"},
+      {"simplify " + ref + " " + out + " --target-ratio nan", "--target-ratio"},
+      {"simplify " + ref + " " + out + " --target-vertices 100 --geometry-cap nan", "--geometry-cap"},
+      {"simplify " + ref + " " + out + " --target-vertices 100 --geometry-cap 0", "--geometry-cap"},
+      {"simplify " + ref + " " + out + " --target-vertices 0", "--target-vertices"},
+      {"quantize " + ref + " " + out + " --max-mos nan", "--max-mos"},
+      {"watermark embed " + ref + " " + out + " --key k --payload 0101 --strength nan", "--strength"},
+      {"distort " + ref + " " + test::temp_path("cli_nonfinite_dir") + " --noise inf", "--noise"},
+      {"calibrate scores.csv --loss-scale nan", "--loss-scale"},
+      {"calibrate scores.csv --scale inf", "--scale"},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.args);
+    std::string err;
+    CHECK(test::run_tool(c.args, nullptr, &err) == 2);
+    CHECK(err.find(c.names) != std::string::npos);
+    const bool says_rule = err.find("finite") != std::string::npos || err.find("positive") != std::string::npos;
+    CHECK(says_rule);
+  }
+  CHECK(!std::filesystem::exists(test::temp_path("cli_nonfinite.off")));
+}
+
+TEST_CASE("the library refuses MSDM weights and radii that are not finite and positive") {
+  const Surface s = Surface::from_mesh(test::make_sphere(1.0, 2));
+  for (const double bad : {std::nan(""), std::numeric_limits<double>::infinity(), -0.1}) {
+    CAPTURE(bad);
+    MsdmOptions o;
+    o.weights.alpha = bad;
+    CHECK_THROWS_AS(msdm::msdm(s, s, o), Error);
+    o = MsdmOptions{};
+    o.window_radius = bad;
+    CHECK_THROWS_AS(msdm::msdm(s, s, o), Error);
+  }
+  MsdmOptions zero;
+  zero.weights = {0.0, 0.0, 0.0};
+  CHECK_THROWS_AS(msdm::msdm(s, s, zero), Error);
+  zero.weights = {0.0, 0.0, 1.0};  // one weight is enough
+  CHECK(msdm::msdm(s, s, zero).value < 1e-12);  // sigma_x sigma_y against sigma_xy: rounding only
+  Msdm2Options o2;
+  o2.scales = 65;  // the windows' scale masks hold 64
+  CHECK_THROWS_AS(msdm2(s, s, false, o2), Error);
 }
 
 TEST_CASE("--map and --local write per-vertex values; inputs are never overwritten") {

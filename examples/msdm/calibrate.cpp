@@ -157,7 +157,8 @@ std::function<int()> add_calibrate(CLI::App& app) {
       ->check(CLI::IsMember(feature_names()));
   c->add_option("--fit", o->fit, "curve (a, b; default) or weights (a, b and alpha, beta, gamma; msdm)")
       ->check(CLI::IsMember({"curve", "weights"}));
-  c->add_option("--scale", o->scale, "score scale S: mos / S = 1 - Phi(a + b x) (default 1)");
+  c->add_option("--scale", o->scale, "score scale S: mos / S = 1 - Phi(a + b x) (default 1)")
+      ->check(finite_number());
   c->add_option("--folds", o->folds, "k-fold cross-validation, folds grouped by group (default: none)")
       ->check(CLI::Range(2, 1000));
   c->add_option("--columns", o->columns, "column names: reference=NAME,test=NAME,mos=NAME,group=NAME,subject=PREFIX");
@@ -166,7 +167,7 @@ std::function<int()> add_calibrate(CLI::App& app) {
   c->add_option("--loss", o->loss, "robust loss: none (default), huber, cauchy, soft_l1")
       ->check(CLI::IsMember({"none", "huber", "cauchy", "soft_l1"}));
   c->add_option("--loss-scale", o->loss_scale, "scale of the robust loss, in score / S units (default 0.1)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   c->add_option("--bootstrap", o->bootstrap, "bootstrap resamples of the correlation intervals (default 1000, 0: none)")
       ->check(CLI::Range(0, 1000000));
   c->add_flag("--no-cache", o->no_cache, "do not read or write the feature cache");

@@ -8,9 +8,46 @@
 #include <nlohmann/json.hpp>
 #include <omp.h>
 
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
 #include <iostream>
 
 namespace msdm::tool {
+
+bool parse_finite(const std::string& text, double* value) {
+  if (text.empty() || std::isspace(static_cast<unsigned char>(text.front()))) return false;
+  errno = 0;
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (end != text.c_str() + text.size() || errno == ERANGE || !std::isfinite(v)) return false;
+  *value = v;
+  return true;
+}
+
+namespace {
+CLI::Validator number_check(bool positive) {
+  return CLI::Validator(
+      [positive](std::string& text) -> std::string {
+        double v = 0.0;
+        if (!parse_finite(text, &v)) return "'" + text + "' is not a finite number";
+        if (positive && !(v > 0.0)) return "'" + text + "' is not a positive number";
+        return {};
+      },
+      positive ? "POSITIVE" : "NUMBER");
+}
+}  // namespace
+
+const CLI::Validator& finite_number() {
+  static const CLI::Validator check = number_check(false);
+  return check;
+}
+
+const CLI::Validator& positive_number() {
+  static const CLI::Validator check = number_check(true);
+  return check;
+}
 
 void note(const std::string& text) { std::cerr << "msdm: note: " << text << "\n"; }
 
@@ -31,10 +68,11 @@ void add_threads_json(CLI::App& command, int& threads, bool& json) {
 }
 
 void add_budget_limits(CLI::App& command, BudgetCli& budget) {
-  command.add_option("--max-msdm", budget.max_msdm, "budget: largest MSDM");
-  command.add_option("--max-msdm2", budget.max_msdm2, "budget: largest MSDM2");
+  command.add_option("--max-msdm", budget.max_msdm, "budget: largest MSDM")->check(finite_number());
+  command.add_option("--max-msdm2", budget.max_msdm2, "budget: largest MSDM2")->check(finite_number());
   command.add_option("--max-mos", budget.max_mos,
-                     "budget: largest predicted opinion score (seed curve for MSDM, or --calibration)");
+                     "budget: largest predicted opinion score (seed curve for MSDM, or --calibration)")
+      ->check(finite_number());
 }
 
 void add_budget_metric(CLI::App& command, BudgetCli& budget, const std::string& fixed, ScoreMetric fallback) {

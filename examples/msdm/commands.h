@@ -40,6 +40,17 @@ std::function<int()> add_quantize(CLI::App& app);
 /// Registers `watermark` (embed, detect, attack) and returns the function that runs it.
 std::function<int()> add_watermark(CLI::App& app);
 
+/// Reads a whole string as a finite number (no trailing characters; "nan"
+/// and "inf" are refused). False when it is not one.
+bool parse_finite(const std::string& text, double* value);
+
+/// CLI11 checks with plain messages, for every floating-point option: a
+/// finite number (CLI11 itself reads "nan" and "inf", and NAN is the
+/// budgets' "not given"), and one that is also > 0 (CLI11's PositiveNumber
+/// prints the whole range of a double in its message).
+const CLI::Validator& finite_number();
+const CLI::Validator& positive_number();
+
 /// Prints a note about the input on stderr ("msdm: note: ...").
 void note(const std::string& text);
 

@@ -60,13 +60,10 @@ MsdmWeights parse_weights(const std::string& text) {
   std::string item;
   std::vector<double> v;
   while (std::getline(ss, item, ',')) {
-    try {
-      std::size_t used = 0;
-      v.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw UsageError("--weights takes ALPHA,BETA,GAMMA, three numbers; got '" + text + "'");
-    }
+    double x = 0.0;
+    if (!parse_finite(item, &x))
+      throw UsageError("--weights takes ALPHA,BETA,GAMMA, three finite numbers; got '" + text + "'");
+    v.push_back(x);
   }
   if (v.size() != 3 || v[0] < 0 || v[1] < 0 || v[2] < 0 || v[0] + v[1] + v[2] <= 0)
     throw UsageError("--weights takes ALPHA,BETA,GAMMA, three non-negative numbers, not all 0; got '" + text + "'");
@@ -80,14 +77,11 @@ std::pair<double, double> parse_range(const std::string& text, const std::vector
     return {0.0, hi > 0 ? hi : 1.0};
   }
   const auto comma = text.find(',');
-  try {
-    if (comma == std::string::npos) throw std::invalid_argument(text);
-    const double lo = std::stod(text.substr(0, comma)), hi = std::stod(text.substr(comma + 1));
-    if (!(hi > lo)) throw std::invalid_argument(text);
-    return {lo, hi};
-  } catch (const std::exception&) {
-    throw UsageError("--map-range takes LO,HI with LO < HI; got '" + text + "'");
-  }
+  double lo = 0.0, hi = 0.0;
+  if (comma == std::string::npos || !parse_finite(text.substr(0, comma), &lo) ||
+      !parse_finite(text.substr(comma + 1), &hi) || !(hi > lo))
+    throw UsageError("--map-range takes LO,HI, two finite numbers with LO < HI; got '" + text + "'");
+  return {lo, hi};
 }
 
 int run_compare(const CompareOptions& o) {

@@ -147,6 +147,7 @@ std::function<int()> add_distort(CLI::App& app) {
   c->add_option("--corpus", o->corpus, "seed: the 21 versions of the seed paper (section 3.1.1)")
       ->check(CLI::IsMember({"seed"}));
   c->add_option("--noise", o->noise, "uniform noise of maximum deviation A (fraction of the largest bbox side)")
+      ->check(finite_number())
       ->check(CLI::Range(0.0, 1.0));
   c->add_option("--taubin", o->taubin, "Taubin smoothing, N iterations (lambda 0.5, mu -0.53)")->check(CLI::Range(0, 100000));
   c->add_option("--region", o->region, "all (default), smooth, intermediate or rough (terciles of roughness)")

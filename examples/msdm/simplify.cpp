@@ -137,8 +137,9 @@ std::function<int()> add_simplify(CLI::App& app) {
   c->add_option("IN", o->input, "input mesh: OFF, PLY, OBJ or STL")->required();
   c->add_option("OUT", o->output, "output mesh (format by extension)")->required();
   add_budget_limits(*c, o->budget);
-  c->add_option("--target-vertices", o->target_vertices, "stop at this many vertices")->check(CLI::PositiveNumber);
-  c->add_option("--target-ratio", o->target_ratio, "stop at this fraction of the input's vertices");
+  c->add_option("--target-vertices", o->target_vertices, "stop at this many vertices")->check(positive_number());
+  c->add_option("--target-ratio", o->target_ratio, "stop at this fraction of the input's vertices")
+      ->check(finite_number());
   c->add_option("--order", o->order, "collapse order: perceptual (default) or quadric")
       ->check(CLI::IsMember({"perceptual", "quadric"}));
   c->add_flag("--symmetric", o->symmetric,
@@ -146,7 +147,7 @@ std::function<int()> add_simplify(CLI::App& app) {
   c->add_option("--geometry-cap", o->geometry_cap,
                 "perceptual order among collapses of quadric error at most F times the largest that quadric "
                 "decimation to the same count makes (closer to the input's shape; needs --target-*)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   add_budget_metric(*c, o->budget, "--target-*", ScoreMetric::msdm2);
   c->add_option("--threads", o->threads, "threads (default: all cores)")->check(CLI::Range(0, 1024));
   c->add_flag("--json", o->json, "print one JSON object");

@@ -208,7 +208,8 @@ std::function<int()> add_watermark(CLI::App& app) {
   e->add_option("--key", o->key, "secret key (any string): chooses which bin carries which bit")->required();
   e->add_option("--payload", o->payload, "the bits, a string of 0 and 1")->required();
   add_budget_limits(*e, o->budget);
-  e->add_option("--strength", o->strength, "embed with this alpha (no search), in (0, 0.5)");
+  e->add_option("--strength", o->strength, "embed with this alpha (no search), in (0, 0.5)")
+      ->check(finite_number());
   add_budget_metric(*e, o->budget, "--strength");
   threads(e);
   CLI::App* d = w->add_subcommand("detect", "Read an N-bit mark with the key alone (blind)");
