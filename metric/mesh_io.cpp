@@ -24,6 +24,7 @@
 // soup is freed once the mesh holds it.
 //
 #include "metric/mesh_io.h"
+#include "metric/surface.h"
 
 #include <CGAL/IO/OBJ.h>
 #include <CGAL/IO/OFF.h>
@@ -1017,12 +1018,15 @@ void check_soup(const std::string& path, const Soup& soup) {
   if (soup.polygons.empty()) fail(path, "has no faces");
   if (soup.points.size() > static_cast<std::size_t>(std::numeric_limits<int>::max() / 4))
     fail(path, "has too many vertices");
+  BoxBuilder box;
   for (std::size_t i = 0; i < soup.points.size(); ++i) {
     const auto& p = soup.points[i];
     if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
       fail(path, "vertex " + std::to_string(i) + " has a non-finite coordinate (" + format_double(p[0]) + " " +
                      format_double(p[1]) + " " + format_double(p[2]) + ")");
+    box.add(Vec3(p[0], p[1], p[2]));
   }
+  if (const std::string problem = coordinate_range_problem(box.box); !problem.empty()) fail(path, problem);
   for (std::size_t f = 0; f < soup.polygons.size(); ++f) {
     const auto& polygon = soup.polygons[f];
     if (polygon.size() < 3)

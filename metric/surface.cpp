@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 namespace msdm {
@@ -61,6 +62,27 @@ void append_ring(const Mesh& mesh, Mesh::VertexHandle v, const std::vector<Vec3>
   }
 }
 
+namespace {
+std::string short_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+}  // namespace
+
+std::string coordinate_range_problem(const BoundingBox& box) {
+  const double largest = std::max(box.min.cwiseAbs().maxCoeff(), box.max.cwiseAbs().maxCoeff());
+  if (!(largest <= kMaxCoordinate))
+    return "coordinates up to " + short_number(largest) + ", too large for double-precision metrics (at most " +
+           short_number(kMaxCoordinate) + "; scale the mesh down)";
+  const double extent = box.maxdim();
+  if (extent > 0.0 && extent < kMinExtent)
+    return "a bounding box of largest side " + short_number(extent) +
+           ", too small for double-precision metrics (at least " + short_number(kMinExtent) +
+           "; scale the mesh up)";
+  return {};
+}
+
 Surface Surface::from_mesh(const Mesh& mesh) {
   Surface s;
   const std::size_t nv = mesh.n_vertices();
@@ -70,6 +92,7 @@ Surface Surface::from_mesh(const Mesh& mesh) {
     s.points[v.idx()] = Vec3(p[0], p[1], p[2]);
   }
   s.bbox = bounding_box(mesh);
+  if (const std::string problem = coordinate_range_problem(s.bbox); !problem.empty()) throw Error("mesh: " + problem);
 
   s.triangles.reserve(mesh.n_faces());
   std::vector<Vec3> normals(mesh.n_faces(), Vec3::Zero());  // once per face, for the betas

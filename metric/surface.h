@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace msdm {
@@ -58,6 +59,8 @@ struct Surface {
   bool isolated(int v) const { return adj_begin[v] == adj_end[v]; }
   double maxdim() const { return bbox.maxdim(); }
 
+  /// Throws msdm::Error for coordinates out of the metrics' range
+  /// (coordinate_range_problem).
   static Surface from_mesh(const Mesh& mesh);
 };
 
@@ -76,6 +79,19 @@ struct BoxBuilder {
 };
 
 BoundingBox bounding_box(const std::vector<Vec3>& points);
+
+/// Coordinates that the metrics' double-precision arithmetic holds without
+/// overflow or underflow: its clip quadratics, Heron areas and squared cross
+/// products multiply up to four lengths, so magnitudes up to
+/// kMaxCoordinate and a bounding box whose largest side is at least
+/// kMinExtent (or 0: a mesh whose vertices coincide is refused where it
+/// matters). The cow pair scaled by 2^300 gave MSDM2 NaN, by 2^-300 every
+/// value 0; from 2^-15 to 2^195 the values are the same bit for bit (smaller
+/// scales differ through SPEC curvature step 2's absolute epsilon, not
+/// through range). Returns what is wrong, in a sentence, or an empty string.
+constexpr double kMaxCoordinate = 1e60;
+constexpr double kMinExtent = 1e-60;
+std::string coordinate_range_problem(const BoundingBox& box);
 
 /// Bounding box of the mesh's vertices that are not deleted (isolated ones
 /// included, as the reference implementation reads them), leaving out vertex

@@ -573,6 +573,27 @@ TEST_CASE("NaN and infinite coordinates are refused, naming the vertex") {
   }
 }
 
+TEST_CASE("coordinates beyond what double-precision metrics hold are refused, naming the file") {
+  const std::string dir = fresh_dir("io_range");
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {"huge.off", "OFF\n3 1 0\n0 0 0\n1e61 0 0\n0 1 0\n3 0 1 2\n"},
+      {"tiny.obj", "v 0 0 0\nv 1e-61 0 0\nv 0 1e-61 0\nf 1 2 3\n"},
+  };
+  for (const auto& [name, bytes] : files) {
+    CAPTURE(name);
+    const std::string path = dir + "/" + name;
+    write_file(path, bytes);
+    const std::string what = load_error(path);
+    CHECK(what.find(path) != std::string::npos);
+    CHECK(what.find(name == "huge.off" ? "too large" : "too small") != std::string::npos);
+  }
+  // At the edges of the range, loading succeeds.
+  write_file(dir + "/edge.off", "OFF\n3 1 0\n0 0 0\n1e60 0 0\n0 1e60 0\n3 0 1 2\n");
+  CHECK(load_mesh(dir + "/edge.off").n_faces() == 1);
+  write_file(dir + "/small.obj", "v 0 0 0\nv 1e-60 0 0\nv 0 1e-60 0\nf 1 2 3\n");
+  CHECK(load_mesh(dir + "/small.obj").n_faces() == 1);
+}
+
 TEST_CASE("empty files, missing paths, folders and unknown extensions are refused") {
   const std::string dir = fresh_dir("io_refusals");
   for (const char* ext : {".off", ".obj", ".ply", ".stl"}) {

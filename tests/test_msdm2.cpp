@@ -1,7 +1,9 @@
 // MSDM2 (SPEC "MSDM2 (2011)"): conformance with the reference implementation
 // and properties that any correct implementation has.
+#include "metric/baselines.h"
 #include "metric/curvature.h"
 #include "metric/mesh_io.h"
+#include "metric/msdm.h"
 #include "metric/msdm2.h"
 #include "metric/structure_terms.h"
 #include "support.h"
@@ -31,6 +33,15 @@ Surface transformed(const Surface& s, double scale, const Vec3& shift) {
     const Vec3 q = scale * (rot * p) + shift;
     vh.push_back(m.add_vertex(Mesh::Point(q.x(), q.y(), q.z())));
   }
+  for (const auto& t : s.triangles) m.add_face(vh[t[0]], vh[t[1]], vh[t[2]]);
+  return Surface::from_mesh(m);
+}
+
+/// s with every coordinate multiplied by `factor` (exact for a power of two).
+Surface scaled(const Surface& s, double factor) {
+  Mesh m;
+  std::vector<Mesh::VertexHandle> vh;
+  for (const Vec3& p : s.points) vh.push_back(m.add_vertex(Mesh::Point(factor * p.x(), factor * p.y(), factor * p.z())));
   for (const auto& t : s.triangles) m.add_face(vh[t[0]], vh[t[1]], vh[t[2]]);
   return Surface::from_mesh(m);
 }
@@ -102,6 +113,42 @@ TEST_CASE("invariant to translation, uniform scaling and axis-permuting rotation
   const double v = msdm2(ref, deg, false).value;
   const double w = msdm2(transformed(ref, 7.5, Vec3(3, -2, 10)), transformed(deg, 7.5, Vec3(3, -2, 10)), false).value;
   CHECK(w == doctest::Approx(v).epsilon(1e-9));
+}
+
+TEST_CASE("a power-of-two scale changes no value, bit for bit, across the range of coordinates accepted") {
+  // Scaling by 2^k is exact in floating point, and every radius is a fraction
+  // of maxdim, so nothing may change, down to the last bit, while no product
+  // of lengths overflows or underflows (kMaxCoordinate, kMinExtent) and the
+  // edges stay above SPEC curvature step 2's absolute epsilon (|e| ~ 0.1
+  // here: 2^-12 keeps |e|^2 ~ 6e-10 above it).
+  const Surface ref = noisy_sphere(0.002, 4, 3), deg = noisy_sphere(0.01, 5, 3);
+  const Msdm2Result v = msdm2(ref, deg, true);
+  const MsdmResult m = msdm::msdm(ref, deg);
+  const HausdorffResult h = hausdorff(ref, deg);
+  for (const int k : {-12, -1, 1, 60, 190}) {
+    CAPTURE(k);
+    const Surface r = scaled(ref, std::ldexp(1.0, k)), d = scaled(deg, std::ldexp(1.0, k));
+    const Msdm2Result w = msdm2(r, d, true);
+    CHECK(w.value == v.value);
+    CHECK(w.forward.local == v.forward.local);
+    CHECK(w.backward.local == v.backward.local);
+    CHECK(msdm::msdm(r, d).value == m.value);
+    const HausdorffResult g = hausdorff(r, d);
+    CHECK(g.symmetric.max == h.symmetric.max);
+    CHECK(g.symmetric.rms == h.symmetric.rms);
+  }
+  // Out of the range: refused, where the values would be NaN or 0.
+  for (const int k : {-210, 210}) {
+    CAPTURE(k);
+    CHECK_THROWS_AS(scaled(ref, std::ldexp(1.0, k)), Error);
+  }
+  CHECK(coordinate_range_problem(ref.bbox).empty());
+  BoundingBox far = ref.bbox;
+  far.max.x() = 2e60;
+  CHECK(coordinate_range_problem(far).find("too large") != std::string::npos);
+  BoundingBox tiny;
+  tiny.max = Vec3(1e-61, 0.0, 0.0);
+  CHECK(coordinate_range_problem(tiny).find("too small") != std::string::npos);
 }
 
 TEST_CASE("symmetric value is the mean of both directions, and swapping the meshes swaps them") {
