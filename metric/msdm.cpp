@@ -431,7 +431,7 @@ void build_window(const Surface& s, const std::vector<double>& k, const Vec3& ce
 }
 
 struct Moments {
-  double mu = 0, sigma = 0, wsum = 0;
+  double mu = 0, var = 0, wsum = 0;
 };
 Moments moments(const Window& w) {
   Moments m;
@@ -442,7 +442,7 @@ Moments moments(const Window& w) {
   m.mu /= m.wsum;
   double var = 0;
   for (std::size_t i = 0; i < w.c.size(); ++i) var += w.w[i] * (w.c[i] - m.mu) * (w.c[i] - m.mu);
-  m.sigma = std::sqrt(var / m.wsum);  // eq. 10, 1/n
+  m.var = var / m.wsum;  // eq. 10, 1/n (sigma^2)
   return m;
 }
 
@@ -499,8 +499,8 @@ detail::MsdmTerms detail::msdm_terms(const Surface& x, const std::vector<double>
   WindowStats st;
   st.mu_x = mx.mu;
   st.mu_y = my.mu;
-  st.sigma_x = mx.sigma;
-  st.sigma_y = my.sigma;
+  st.var_x = mx.var;
+  st.var_y = my.var;
   // eq. 12: the mean of the two nearest-neighbour covariances.
   sc.nearest.build(sc.x.p, sc.y.p);
   sc.nearest.nearest(0, sc.near_x);

@@ -72,8 +72,14 @@ double matched_curvature(const Surface& r, const double* k, int stride, int tri,
     a3 = std::max(0.0, (x1 - projection).cross(x2 - projection).dot(n));
   }
   const double sum = a1 + a2 + a3;
-  if (sum > 0.0) return (a1 * c1 + a2 * c2 + a3 * c3) / sum;
-  return (c1 + c2 + c3) / 3.0;
+  if (!(sum > 0.0)) return (c1 + c2 + c3) / 3.0;
+  // A point on a vertex (the other two areas exactly 0): that vertex's value,
+  // which the weighted mean is; (a1 c1) / a1 may round off by an ulp, which
+  // made a mesh's distance to itself 1e-17 instead of 0 (SPEC: 0).
+  if (a2 == 0.0 && a3 == 0.0) return c1;
+  if (a1 == 0.0 && a3 == 0.0) return c2;
+  if (a1 == 0.0 && a2 == 0.0) return c3;
+  return (a1 * c1 + a2 * c2 + a3 * c3) / sum;
 }
 
 double matched_curvature(const Surface& r, const std::vector<double>& k, int tri, const Vec3& p,
@@ -123,8 +129,8 @@ double window_score(const WindowSamples& c) {
   WindowStats st;
   st.mu_x = m1;
   st.mu_y = m2;
-  st.sigma_x = std::sqrt(v1 / sw1);
-  st.sigma_y = std::sqrt(v2 / sw2);
+  st.var_x = v1 / sw1;
+  st.var_y = v2 / sw2;
   st.sigma_xy = cov / sw1;  // normalised by the w1 sum: a quirk of the reference code (SPEC)
   const StructureTerms t = structure_terms(st);
   return (t.L + t.C + 0.5 * t.S) / 2.5;  // MSDM2 local score of one scale

@@ -152,7 +152,7 @@ TEST_CASE("the library refuses MSDM weights and radii that are not finite and po
   zero.weights = {0.0, 0.0, 0.0};
   CHECK_THROWS_AS(msdm::msdm(s, s, zero), Error);
   zero.weights = {0.0, 0.0, 1.0};  // one weight is enough
-  CHECK(msdm::msdm(s, s, zero).value < 1e-12);  // sigma_x sigma_y against sigma_xy: rounding only
+  CHECK(msdm::msdm(s, s, zero).value == 0.0);
   Msdm2Options o2;
   o2.scales = 65;  // the windows' scale masks hold 64
   CHECK_THROWS_AS(msdm2(s, s, false, o2), Error);

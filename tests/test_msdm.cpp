@@ -19,10 +19,12 @@ Surface sphere(double noise, unsigned seed, int levels = 4) {
 
 TEST_CASE("zero self-distance, in both modes") {
   const Surface s = sphere(0.01, 1);
-  CHECK(msdm::msdm(s, s).value < 1e-5);  // cube root of a sum of ~1e-17 terms
+  // Exactly 0: identical windows give S = 0 exactly (structure_terms; with
+  // sigma_x * sigma_y it was ~1e-6, the cube root of ~1e-17 terms).
+  CHECK(msdm::msdm(s, s).value == 0.0);
   MsdmOptions o;
   o.project = true;
-  CHECK(msdm::msdm(s, s, o).value < 1e-5);
+  CHECK(msdm::msdm(s, s, o).value == 0.0);
   CHECK(msdm::msdm(s, s).moment_L == 0.0);
   CHECK(msdm::msdm(s, s).moment_C == 0.0);
 }

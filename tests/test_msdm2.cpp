@@ -10,6 +10,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <fstream>
@@ -91,8 +92,10 @@ TEST_CASE("conformance: every pair of the reference data runs, both interpolatio
 TEST_CASE("zero self-distance on a mesh without duplicate vertices") {
   const Surface s = noisy_sphere(0.01, 3);
   const Msdm2Result r = msdm2(s, s, true);
-  CHECK(r.forward.value < 1e-12);
-  CHECK(r.backward.value < 1e-12);
+  // Exactly 0 (SPEC): identical windows give S = 0 exactly (structure_terms).
+  CHECK(r.forward.value == 0.0);
+  CHECK(r.backward.value == 0.0);
+  CHECK(*std::max_element(r.forward.local.begin(), r.forward.local.end()) == 0.0);
 }
 
 TEST_CASE("more noise is more visible") {
@@ -245,8 +248,8 @@ TEST_CASE("the global value is the cubic mean of the local values; local values 
       WindowStats st;
       st.mu_x = m1;
       st.mu_y = m2;
-      st.sigma_x = std::sqrt(v1 / sw1);
-      st.sigma_y = std::sqrt(v2 / sw2);
+      st.var_x = v1 / sw1;
+      st.var_y = v2 / sw2;
       st.sigma_xy = cov / sw1;  // SPEC: normalised by the w1 sum
       const StructureTerms terms = structure_terms(st);
       expected[i] += (terms.L + terms.C + 0.5 * terms.S) / 2.5 / 2.0;
