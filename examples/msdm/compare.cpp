@@ -138,9 +138,12 @@ int run_compare(const CompareOptions& o) {
   }
   if (o.metric == "msdm" || all) {
     if (!same && !o.project) {
-      const std::string why = "different connectivity (" + std::to_string(ref.vertex_count()) + " and " +
-                              std::to_string(test.vertex_count()) +
-                              " vertices): MSDM needs the same connectivity; use MSDM2, or --project";
+      const std::string counts =
+          ref.vertex_count() != test.vertex_count()
+              ? std::to_string(ref.vertex_count()) + " and " + std::to_string(test.vertex_count()) + " vertices"
+              : std::to_string(ref.vertex_count()) + " vertices each, different faces";
+      const std::string why =
+          "different connectivity (" + counts + "): MSDM needs the same connectivity; use MSDM2, or --project";
       if (!all) throw Error("MSDM: " + why);
       skipped["msdm"] = why;
     } else {
