@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <limits>
 
 namespace msdm {
 
@@ -29,6 +30,12 @@ double number(const nlohmann::json& j, const char* key, const std::string& path,
   const double d = v.get<double>();
   if (!std::isfinite(d)) throw Error(path + ": " + where + key + " is not finite");
   return d;
+}
+
+/// A correlation of the file: a number, or null where it was undefined (NaN).
+double correlation(const nlohmann::json& j, const char* key, const std::string& path, const std::string& where) {
+  if (j.is_object() && j.contains(key) && j.at(key).is_null()) return std::numeric_limits<double>::quiet_NaN();
+  return number(j, key, path, where);
 }
 
 }  // namespace
@@ -61,8 +68,8 @@ Calibration read_calibration(const std::string& path) {
       throw Error(path + ": weights must be non-negative and not all 0");
     c.has_weights = true;
   }
-  if (j.contains("spearman")) c.statistics.spearman = number(j, "spearman", path, "");
-  if (j.contains("pearson")) c.statistics.pearson = number(j, "pearson", path, "");
+  if (j.contains("spearman")) c.statistics.spearman = correlation(j, "spearman", path, "");
+  if (j.contains("pearson")) c.statistics.pearson = correlation(j, "pearson", path, "");
   if (j.contains("rmse")) c.statistics.rmse = number(j, "rmse", path, "");
   if (j.contains("pairs") && j["pairs"].is_array()) {
     for (const auto& e : j["pairs"]) {
@@ -79,8 +86,8 @@ Calibration read_calibration(const std::string& path) {
   c.statistics.pairs = c.pairs.size();
   auto stats = [&](const nlohmann::json& g, const std::string& where) {
     FitStatistics f;
-    f.spearman = number(g, "spearman", path, where);
-    f.pearson = number(g, "pearson", path, where);
+    f.spearman = correlation(g, "spearman", path, where);
+    f.pearson = correlation(g, "pearson", path, where);
     f.rmse = number(g, "rmse", path, where);
     f.pairs = g.contains("pairs") && g["pairs"].is_number_unsigned() ? g["pairs"].get<std::size_t>() : 0;
     return f;

@@ -1,6 +1,7 @@
 #include "calibration/plot.h"
 
 #include "calibration/atomic_write.h"
+#include "calibration/statistics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -81,9 +82,10 @@ std::string plot_svg(const Calibration& c, const std::string& x_label) {
        "\" viewBox=\"0 0 " + label(W) + " " + label(H) + "\" font-family=\"sans-serif\" font-size=\"12\">\n";
   s += "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   char title[256];
-  std::snprintf(title, sizeof title, "%s: score = %g (1 - \xCE\xA6(%.4g %s %.4g x))   Spearman %.3f  Pearson %.3f  RMSE %.3g",
-                c.metric.c_str(), c.scale, c.a, c.b < 0 ? "-" : "+", std::fabs(c.b), c.statistics.spearman,
-                c.statistics.pearson, c.statistics.rmse);
+  std::snprintf(title, sizeof title, "%s: score = %g (1 - \xCE\xA6(%.4g %s %.4g x))   Spearman %s  Pearson %s  RMSE %.3g",
+                c.metric.c_str(), c.scale, c.a, c.b < 0 ? "-" : "+", std::fabs(c.b),
+                format_correlation(c.statistics.spearman, 3).c_str(), format_correlation(c.statistics.pearson, 3).c_str(),
+                c.statistics.rmse);
   s += "<text x=\"" + num(left) + "\" y=\"24\" font-size=\"13\">" + escape(title) + "</text>\n";
   if (c.has_weights) {
     char w[160];

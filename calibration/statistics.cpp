@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <map>
 #include <numeric>
 
@@ -12,7 +14,8 @@ namespace msdm {
 double pearson(const std::vector<double>& x, const std::vector<double>& y) {
   if (x.size() != y.size()) throw Error("pearson: sizes differ");
   const std::size_t n = x.size();
-  if (n < 2) return 0.0;
+  constexpr double undefined = std::numeric_limits<double>::quiet_NaN();
+  if (n < 2) return undefined;
   const double mx = std::accumulate(x.begin(), x.end(), 0.0) / n;
   const double my = std::accumulate(y.begin(), y.end(), 0.0) / n;
   double sxy = 0, sxx = 0, syy = 0;
@@ -21,8 +24,15 @@ double pearson(const std::vector<double>& x, const std::vector<double>& y) {
     sxx += (x[i] - mx) * (x[i] - mx);
     syy += (y[i] - my) * (y[i] - my);
   }
-  if (!(sxx > 0) || !(syy > 0)) return 0.0;
+  if (!(sxx > 0) || !(syy > 0)) return undefined;
   return sxy / std::sqrt(sxx * syy);
+}
+
+std::string format_correlation(double r, int digits) {
+  if (std::isnan(r)) return "undefined";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, r);
+  return buf;
 }
 
 std::vector<double> ranks(const std::vector<double>& v) {
@@ -80,8 +90,10 @@ Interval bootstrap_interval(const std::vector<double>& x, const std::vector<doub
       bx[i] = x[k];
       by[i] = y[k];
     }
-    values.push_back(statistic(bx, by));
+    const double v = statistic(bx, by);
+    if (!std::isnan(v)) values.push_back(v);
   }
+  if (values.empty()) return {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   std::sort(values.begin(), values.end());
   auto quantile = [&](double q) {
     const double pos = q * (values.size() - 1);

@@ -10,14 +10,19 @@
 
 namespace msdm {
 
-/// Pearson's linear correlation of x and y (same size >= 2). 0 when either
-/// is constant. Throws msdm::Error on a size mismatch.
+/// Pearson's linear correlation of x and y. NaN (undefined) when there are
+/// fewer than 2 pairs or either side is constant: no correlation is 0 there.
+/// Throws msdm::Error on a size mismatch.
 double pearson(const std::vector<double>& x, const std::vector<double>& y);
+
+/// A correlation as text: `digits` decimals, or "undefined" for NaN.
+std::string format_correlation(double r, int digits = 4);
 
 /// Ranks 1..n, ties getting the mean of their ranks.
 std::vector<double> ranks(const std::vector<double>& v);
 
-/// Spearman's rank correlation: Pearson of the (tie-averaged) ranks.
+/// Spearman's rank correlation: Pearson of the (tie-averaged) ranks (NaN
+/// when either side is constant).
 double spearman(const std::vector<double>& x, const std::vector<double>& y);
 
 /// Root mean square of prediction - observation.
@@ -29,7 +34,9 @@ struct Interval {
 
 /// Percentile bootstrap interval of statistic(x, y) at `level` (0.95: the
 /// 2.5 % and 97.5 % quantiles over `resamples` resamples of the pairs, with
-/// replacement). Deterministic for a seed (splitmix64 stream).
+/// replacement). Resamples where the statistic is undefined (NaN: a resample
+/// that repeats one pair) are left out; NaN bounds when all are.
+/// Deterministic for a seed (splitmix64 stream).
 Interval bootstrap_interval(const std::vector<double>& x, const std::vector<double>& y,
                             const std::function<double(const std::vector<double>&, const std::vector<double>&)>& statistic,
                             int resamples = 1000, std::uint64_t seed = 1, double level = 0.95);

@@ -28,6 +28,11 @@ void write_file(const std::string& path, const std::string& text) {
   out << text;
 }
 
+std::string read_text_of(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
 std::string fresh_dir(const std::string& name) {
   const std::string d = test::temp_path(name);
   fs::remove_all(d);
@@ -278,6 +283,22 @@ TEST_CASE("statistics: Spearman with ties, Pearson, RMSE, bootstrap, grouped fol
   CHECK(error_of([&] { group_folds(g, 5); }).find("5 folds need at least 5 groups") == 0);
 }
 
+TEST_CASE("statistics: a correlation with a constant side is undefined (NaN), not 0") {
+  CHECK(std::isnan(pearson({1, 2, 3}, {0.5, 0.5, 0.5})));
+  CHECK(std::isnan(spearman({0.2, 0.2, 0.2}, {1, 2, 3})));
+  CHECK(std::isnan(pearson({1}, {2})));
+  CHECK(format_correlation(std::nan("")) == "undefined");
+  CHECK(format_correlation(-0.12345) == "-0.1235");
+  // Resamples that repeat one pair are undefined and left out; with
+  // constant scores every resample is, and so are the bounds.
+  const auto all_nan = bootstrap_interval({1, 2, 3, 4}, {5, 5, 5, 5}, pearson, 200);
+  CHECK(std::isnan(all_nan.lo));
+  CHECK(std::isnan(all_nan.hi));
+  const auto two = bootstrap_interval({1, 2}, {1, 3}, pearson, 200);  // half the resamples repeat a pair
+  CHECK(two.lo == doctest::Approx(1.0));
+  CHECK(two.hi == doctest::Approx(1.0));
+}
+
 // ------------------------------------------------------------ fits
 
 TEST_CASE("the curve fit recovers a and b: exactly from noise-free scores, within 4 standard errors with noise") {
@@ -453,6 +474,16 @@ TEST_CASE("calibration files: round trip, predict/inverse, refused with the file
   CHECK(r.folds == 2);
   CHECK(r.predict(0.3) == doctest::Approx(5 * (1 - 0.5 * std::erfc(-(0.8 - 3.1 * 0.3) / std::sqrt(2.0)))));
   CHECK(r.inverse(r.predict(0.37)) == doctest::Approx(0.37).epsilon(1e-9));
+  CHECK(r.groups.at("r.off").spearman == 1.0);
+
+  // An undefined correlation (one pair in a group) is written as null and read back as NaN.
+  c.groups["r.off"] = {std::nan(""), std::nan(""), 0, 1};
+  write_calibration(d + "/undefined.json", c);
+  CHECK(read_text_of(d + "/undefined.json").find("\"spearman\": null") != std::string::npos);
+  const Calibration u = read_calibration(d + "/undefined.json");
+  CHECK(std::isnan(u.groups.at("r.off").spearman));
+  CHECK(std::isnan(u.groups.at("r.off").pearson));
+  CHECK(u.statistics.spearman == 0.9);
   CHECK_THROWS_AS(r.inverse(5.0), Error);
   CHECK_THROWS_AS(r.inverse(-1.0), Error);
 
@@ -533,4 +564,19 @@ TEST_CASE("msdm calibrate: JSON contract, cached features, calibration file and 
   CHECK(test::run_tool("calibrate \"" + scores + "\" --out \"" + scores + "\"", &so, &se) == 1);
   CHECK(test::run_tool("calibrate \"" + scores + "\" --folds 4 --metric rms", &so, &se) == 1);
   CHECK(se.find("4 folds need at least 4 groups") != std::string::npos);
+
+  // Scores that do not vary: the correlations are undefined (null), and the
+  // flat curve is not written as a calibration file (it could not be used).
+  std::string flat = "reference,test,group,mos\n";
+  for (const auto& r : c.scores.rows) flat += r.reference + "," + r.test + "," + r.group + ",0.5\n";
+  write_file(c.dir + "/flat.csv", flat);
+  REQUIRE(test::run_tool("calibrate \"" + c.dir + "/flat.csv\" --json", &so, &se) == 0);
+  const auto f = nlohmann::json::parse(so);
+  CHECK(f["spearman"].is_null());
+  CHECK(f["pearson"].is_null());
+  CHECK(f["rmse"].get<double>() == doctest::Approx(0.0));
+  const std::string flat_out = c.dir + "/flat.json";
+  CHECK(test::run_tool("calibrate \"" + c.dir + "/flat.csv\" --out \"" + flat_out + "\"", &so, &se) == 1);
+  CHECK(se.find("flat") != std::string::npos);
+  CHECK(!std::filesystem::exists(flat_out));
 }

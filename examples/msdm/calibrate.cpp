@@ -12,6 +12,8 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -91,8 +93,20 @@ int run_calibrate(const CalibrateCli& o) {
   co.bootstrap = o.bootstrap;
   const CalibrationResult res = calibrate(scores, features, co);
   const Calibration& c = res.calibration;
-  if (!o.out.empty()) write_calibration(o.out, c);
   const std::string x_label = c.has_weights ? "MSDM with the fitted weights" : o.metric;
+  if (!o.out.empty()) {
+    // A curve flat over the data (a + b x moves by less than 1e-9 across the
+    // pairs' metric values: scores that do not vary) cannot map a score back
+    // to a budget; read_calibration refuses b = 0, and a b of rounding noise
+    // would give absurd budgets. Do not write one.
+    double lo = INFINITY, hi = -INFINITY;
+    for (const auto& p : c.pairs) lo = std::min(lo, p.metric), hi = std::max(hi, p.metric);
+    if (!(std::fabs(c.b) * (hi - lo) >= 1e-9))
+      throw Error(fmt::format("the fitted curve is flat over the data (b = {:.3g}: the scores do not vary with {}); "
+                              "{} not written",
+                              c.b, x_label, o.out));
+    write_calibration(o.out, c);
+  }
   if (!o.plot.empty()) write_plot(o.plot, c, x_label);
 
   if (o.json) {
@@ -130,18 +144,18 @@ int run_calibrate(const CalibrateCli& o) {
   if (c.has_weights)
     std::cout << fmt::format("weights          alpha = {:.4f}  beta = {:.4f}  gamma = {:.4f}\n", c.weights.alpha,
                              c.weights.beta, c.weights.gamma);
-  std::cout << fmt::format("fit              Spearman {:.4f}  Pearson {:.4f}  RMSE {:.4g}\n", c.statistics.spearman,
-                           c.statistics.pearson, c.statistics.rmse);
+  std::cout << fmt::format("fit              Spearman {}  Pearson {}  RMSE {:.4g}\n", format_correlation(c.statistics.spearman),
+                           format_correlation(c.statistics.pearson), c.statistics.rmse);
   if (o.bootstrap > 0)
-    std::cout << fmt::format("  {:.0f} % bootstrap  Spearman [{:.4f}, {:.4f}]  Pearson [{:.4f}, {:.4f}]\n", co.level * 100,
-                             res.spearman_interval.lo, res.spearman_interval.hi, res.pearson_interval.lo,
-                             res.pearson_interval.hi);
+    std::cout << fmt::format("  {:.0f} % bootstrap  Spearman [{}, {}]  Pearson [{}, {}]\n", co.level * 100,
+                             format_correlation(res.spearman_interval.lo), format_correlation(res.spearman_interval.hi),
+                             format_correlation(res.pearson_interval.lo), format_correlation(res.pearson_interval.hi));
   for (const auto& [g, s] : c.groups)
-    std::cout << fmt::format("  group {:<24} Spearman {:.4f}  Pearson {:.4f}  RMSE {:.4g}  ({} pairs)\n", g,
-                             s.spearman, s.pearson, s.rmse, s.pairs);
+    std::cout << fmt::format("  group {:<24} Spearman {}  Pearson {}  RMSE {:.4g}  ({} pairs)\n", g,
+                             format_correlation(s.spearman), format_correlation(s.pearson), s.rmse, s.pairs);
   if (c.folds > 0)
-    std::cout << fmt::format("cross-validation {} folds by group: Spearman {:.4f}  Pearson {:.4f}  RMSE {:.4g}\n",
-                             c.folds, c.cv.spearman, c.cv.pearson, c.cv.rmse);
+    std::cout << fmt::format("cross-validation {} folds by group: Spearman {}  Pearson {}  RMSE {:.4g}\n", c.folds,
+                             format_correlation(c.cv.spearman), format_correlation(c.cv.pearson), c.cv.rmse);
   if (!o.out.empty()) std::cout << "calibration      " << o.out << "\n";
   if (!o.plot.empty()) std::cout << "plot             " << o.plot << "\n";
   return 0;
