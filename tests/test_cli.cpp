@@ -100,7 +100,7 @@ TEST_CASE("exit codes: 2 for usage errors, 1 for bad input") {
   CHECK(lines_of(err) == 1);
 }
 
-TEST_CASE("numbers that are not finite are refused as usage errors, naming the option") {
+TEST_CASE("numbers that are not finite, or negative for an unsigned option, are refused as usage errors, naming the option") {
   // CLI11 reads "nan" and "inf" as numbers; NAN is also the budgets' "not
   // given", so "--max-msdm2 nan" used to be reported as a missing budget, and
   // "--weights nan,..." printed MSDM nan with exit code 0.
@@ -125,13 +125,19 @@ TEST_CASE("numbers that are not finite are refused as usage errors, naming the o
       {"distort " + ref + " " + test::temp_path("cli_nonfinite_dir") + " --noise inf", "--noise"},
       {"calibrate scores.csv --loss-scale nan", "--loss-scale"},
       {"calibrate scores.csv --scale inf", "--scale"},
+      // Unsigned options: CLI11 wraps "-1" around (watermark detect reported
+      // "18446744073709551615 bits need at least 18446744073709551611 vertices").
+      {"watermark detect " + ref + " --key k --bits -1", "--bits"},
+      {"distort " + ref + " " + test::temp_path("cli_nonfinite_dir") + " --noise 0.001 --seed -1", "--seed"},
+      {"quantize " + ref + " " + out + " --bits 10 --adaptive --leaf-vertices -1", "--leaf-vertices"},
   };
   for (const Case& c : cases) {
     CAPTURE(c.args);
     std::string err;
     CHECK(test::run_tool(c.args, nullptr, &err) == 2);
     CHECK(err.find(c.names) != std::string::npos);
-    const bool says_rule = err.find("finite") != std::string::npos || err.find("positive") != std::string::npos;
+    const bool says_rule = err.find("finite") != std::string::npos || err.find("positive") != std::string::npos ||
+                           err.find("negative") != std::string::npos;
     CHECK(says_rule);
   }
   CHECK(!std::filesystem::exists(test::temp_path("cli_nonfinite.off")));

@@ -27,25 +27,33 @@ bool parse_finite(const std::string& text, double* value) {
 }
 
 namespace {
-CLI::Validator number_check(bool positive) {
+enum class Sign { any, positive, non_negative };
+
+CLI::Validator number_check(Sign sign) {
   return CLI::Validator(
-      [positive](std::string& text) -> std::string {
+      [sign](std::string& text) -> std::string {
         double v = 0.0;
         if (!parse_finite(text, &v)) return "'" + text + "' is not a finite number";
-        if (positive && !(v > 0.0)) return "'" + text + "' is not a positive number";
+        if (sign == Sign::positive && !(v > 0.0)) return "'" + text + "' is not a positive number";
+        if (sign == Sign::non_negative && !(v >= 0.0)) return "'" + text + "' is negative";
         return {};
       },
-      positive ? "POSITIVE" : "NUMBER");
+      sign == Sign::positive ? "POSITIVE" : sign == Sign::non_negative ? "NONNEGATIVE" : "NUMBER");
 }
 }  // namespace
 
 const CLI::Validator& finite_number() {
-  static const CLI::Validator check = number_check(false);
+  static const CLI::Validator check = number_check(Sign::any);
   return check;
 }
 
 const CLI::Validator& positive_number() {
-  static const CLI::Validator check = number_check(true);
+  static const CLI::Validator check = number_check(Sign::positive);
+  return check;
+}
+
+const CLI::Validator& non_negative_number() {
+  static const CLI::Validator check = number_check(Sign::non_negative);
   return check;
 }
 

@@ -44,12 +44,15 @@ std::function<int()> add_watermark(CLI::App& app);
 /// and "inf" are refused). False when it is not one.
 bool parse_finite(const std::string& text, double* value);
 
-/// CLI11 checks with plain messages, for every floating-point option: a
-/// finite number (CLI11 itself reads "nan" and "inf", and NAN is the
-/// budgets' "not given"), and one that is also > 0 (CLI11's PositiveNumber
-/// prints the whole range of a double in its message).
+/// CLI11 checks with plain messages, for every floating-point option and the
+/// unsigned ones: a finite number (CLI11 itself reads "nan" and "inf", NAN
+/// is the budgets' "not given", and "-1" wraps around in an unsigned
+/// option), one that is also > 0, and one that is >= 0 (CLI11's
+/// PositiveNumber and NonNegativeNumber print the whole range of a double in
+/// their messages).
 const CLI::Validator& finite_number();
 const CLI::Validator& positive_number();
+const CLI::Validator& non_negative_number();
 
 /// Prints a note about the input on stderr ("msdm: note: ...").
 void note(const std::string& text);

@@ -152,7 +152,8 @@ std::function<int()> add_distort(CLI::App& app) {
   c->add_option("--taubin", o->taubin, "Taubin smoothing, N iterations (lambda 0.5, mu -0.53)")->check(CLI::Range(0, 100000));
   c->add_option("--region", o->region, "all (default), smooth, intermediate or rough (terciles of roughness)")
       ->check(CLI::IsMember({"all", "smooth", "intermediate", "rough"}));
-  c->add_option("--seed", o->seed, "noise seed (default 1); the same seed gives the same meshes");
+  c->add_option("--seed", o->seed, "noise seed (default 1); the same seed gives the same meshes")
+      ->check(non_negative_number());
   c->add_flag("--json", o->json, "print one JSON object");
   return [o] { return run_distort(*o); };
 }

@@ -201,7 +201,7 @@ std::function<int()> add_quantize(CLI::App& app) {
       ->needs(adaptive);
   c->add_option("--leaf-vertices", o->leaf_vertices,
                 "with --adaptive: a cell with at most this many vertices is not split (default 64)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->needs(adaptive);
   c->add_option("--cell-order", o->cell_order,
                 "with --adaptive: next cell lowered: ratio (most bits saved per score increase, default) or "

@@ -215,7 +215,7 @@ std::function<int()> add_watermark(CLI::App& app) {
   CLI::App* d = w->add_subcommand("detect", "Read an N-bit mark with the key alone (blind)");
   d->add_option("IN", o->input, "mesh to read")->required();
   d->add_option("--key", o->key, "secret key of the embedding")->required();
-  d->add_option("--bits", o->bits, "payload length N")->required();
+  d->add_option("--bits", o->bits, "payload length N")->required()->check(positive_number());
   threads(d);
   CLI::App* a = w->add_subcommand("attack", "Bit error rates of a marked mesh under the standard attacks");
   a->add_option("IN", o->input, "marked mesh")->required();
@@ -223,7 +223,7 @@ std::function<int()> add_watermark(CLI::App& app) {
   a->add_option("--payload", o->payload, "the embedded bits")->required();
   a->add_option("--metric", o->budget.metric, "score of the attacked meshes: msdm (default) or msdm2")
       ->check(CLI::IsMember({"msdm", "msdm2"}));
-  a->add_option("--seed", o->seed, "seed of the random attacks (default 1)");
+  a->add_option("--seed", o->seed, "seed of the random attacks (default 1)")->check(non_negative_number());
   threads(a);
   return [o, e, d, a] {
     if (e->parsed()) return run_embed(*o);
