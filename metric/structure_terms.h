@@ -24,8 +24,8 @@ inline StructureTerms structure_terms(const WindowStats& w) {
   // sigma_x sigma_y as sqrt(var_x var_y): for two identical windows it is
   // var_x exactly (sqrt(a * a) == a in IEEE arithmetic), as sigma_xy is, so
   // that S of a window against itself is exactly 0; sqrt(a) * sqrt(a) is off
-  // by an ulp, which left self-distances of about 1e-6 (MSDM) and 1e-18
-  // (MSDM2). Elsewhere the two differ by an ulp of the product.
+  // by an ulp, which left MSDM self-distances of about 1e-6 (the cube root of
+  // ~1e-17 terms). Elsewhere the two differ by an ulp of the product.
   const double sigma_x_sigma_y = std::sqrt(w.var_x * w.var_y);
   StructureTerms t;
   t.L = std::fabs(w.mu_x - w.mu_y) / (std::max(w.mu_x, w.mu_y) + 1.0);
