@@ -1512,28 +1512,26 @@ void save_values(const std::string& path, const std::vector<double>& values) {
   file.commit();
 }
 
+bool same_file(const std::string& output, const std::string& input) {
+  std::error_code ec;
+  if (fs::exists(output, ec) && fs::exists(input, ec)) return fs::equivalent(output, input, ec) && !ec;
+  // Absolute first: weakly_canonical leaves a relative path whose first
+  // element does not exist relative ("x.ply" against "./x.ply").
+  std::error_code e1, e2;
+  const fs::path a = fs::weakly_canonical(fs::absolute(output, e1), e1);
+  const fs::path b = fs::weakly_canonical(fs::absolute(input, e2), e2);
+  if (!e1 && !e2) return a == b;
+  // weakly_canonical failed (a folder on the way cannot be searched): compare
+  // the spellings.
+  const fs::path x = fs::absolute(output, e1), y = fs::absolute(input, e2);
+  return !e1 && !e2 ? x.lexically_normal() == y.lexically_normal()
+                    : fs::path(output).lexically_normal() == fs::path(input).lexically_normal();
+}
+
 void ensure_not_input(const std::string& output, const std::vector<std::string>& inputs) {
-  for (const auto& input : inputs) {
-    std::error_code ec;
-    bool same = false;
-    if (fs::exists(output, ec) && fs::exists(input, ec)) {
-      same = fs::equivalent(output, input, ec) && !ec;
-    } else {
-      std::error_code e1, e2;
-      const fs::path a = fs::weakly_canonical(output, e1);
-      const fs::path b = fs::weakly_canonical(input, e2);
-      if (!e1 && !e2) {
-        same = a == b;
-      } else {
-        // weakly_canonical failed (a folder on the way cannot be searched):
-        // compare the spellings.
-        const fs::path x = fs::absolute(output, e1), y = fs::absolute(input, e2);
-        same = !e1 && !e2 ? x.lexically_normal() == y.lexically_normal()
-                          : fs::path(output).lexically_normal() == fs::path(input).lexically_normal();
-      }
-    }
-    if (same) throw Error(one_line(output) + ": refusing to write over the input file " + one_line(input));
-  }
+  for (const auto& input : inputs)
+    if (same_file(output, input))
+      throw Error(one_line(output) + ": refusing to write over the input file " + one_line(input));
 }
 
 }  // namespace msdm

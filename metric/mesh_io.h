@@ -60,6 +60,10 @@ void save_quality_ply(const std::string& path, const Mesh& mesh, const std::vect
 /// Writes one value per line (17 significant digits), in vertex order. Atomic.
 void save_values(const std::string& path, const std::vector<double>& values);
 
+/// True when the two paths name the same file: the same inode where both
+/// exist (links included), else the same canonical path.
+bool same_file(const std::string& a, const std::string& b);
+
 /// Throws msdm::Error when `output` names the same file as one of `inputs`
 /// (nothing is ever written over an input file).
 void ensure_not_input(const std::string& output, const std::vector<std::string>& inputs);

@@ -562,6 +562,17 @@ TEST_CASE("msdm calibrate: JSON contract, cached features, calibration file and 
   CHECK(test::run_tool("calibrate \"" + c.dir + "/missing.csv\"", &so, &se) == 1);
   CHECK(se.find("missing.csv:2:") != std::string::npos);
   CHECK(test::run_tool("calibrate \"" + scores + "\" --out \"" + scores + "\"", &so, &se) == 1);
+  // Two outputs naming one file, and an output over the folder's feature cache.
+  const std::string dotted_out = c.dir + "/./cal_same.json";
+  CHECK(test::run_tool("calibrate \"" + scores + "\" --out \"" + c.dir + "/cal_same.json\" --plot \"" + dotted_out + "\"",
+                       &so, &se) == 2);
+  CHECK(se.find("name the same file") != std::string::npos);
+  const std::string cache_file = c.dir + "/msdm_features.json";
+  const auto cache_size = std::filesystem::file_size(cache_file);
+  CHECK(test::run_tool("calibrate \"" + scores + "\" --out \"" + cache_file + "\"", &so, &se) == 2);
+  CHECK(se.find("feature cache") != std::string::npos);
+  CHECK(test::run_tool("calibrate \"" + scores + "\" --plot \"" + cache_file + "\"", &so, &se) == 2);
+  CHECK(std::filesystem::file_size(cache_file) == cache_size);
   CHECK(test::run_tool("calibrate \"" + scores + "\" --folds 4 --metric rms", &so, &se) == 1);
   CHECK(se.find("4 folds need at least 4 groups") != std::string::npos);
 

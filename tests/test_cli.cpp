@@ -181,4 +181,15 @@ TEST_CASE("--map and --local write per-vertex values; inputs are never overwritt
   CHECK(test::run_tool("compare \"" + files().ref + "\" \"" + files().same + "\" --map \"" + files().same + "\"",
                        nullptr, &err) == 1);
   CHECK(std::filesystem::file_size(files().same) == before);
+
+  // --map and --local naming one file (spelled differently, not there yet):
+  // the text file used to replace the PLY.
+  const std::string one = test::temp_path("cli_one_output.ply");
+  std::filesystem::remove(one);
+  const std::string dotted = (std::filesystem::path(one).parent_path() / "." / "cli_one_output.ply").string();
+  CHECK(test::run_tool("compare \"" + files().ref + "\" \"" + files().same + "\" --map \"" + one + "\" --local \"" +
+                           dotted + "\"",
+                       nullptr, &err) == 2);
+  CHECK(err.find("--map and --local name the same file") != std::string::npos);
+  CHECK(!std::filesystem::exists(one));
 }

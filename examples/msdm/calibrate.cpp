@@ -55,7 +55,8 @@ int run_calibrate(const CalibrateCli& o) {
   if (!(o.scale > 0)) throw UsageError("--scale must be > 0");
   for (const std::string* p : {&o.out, &o.plot})
     if (!p->empty()) ensure_not_input(*p, {o.scores});
-  if (!o.out.empty() && o.out == o.plot) throw UsageError("--out and --plot name the same file");
+  if (!o.out.empty() && !o.plot.empty() && same_file(o.out, o.plot))
+    throw UsageError("--out and --plot name the same file");
 
   const ScoreFile scores = read_scores(o.scores, columns);
   for (const ScoreRow& r : scores.rows)
@@ -72,6 +73,9 @@ int run_calibrate(const CalibrateCli& o) {
       o.no_cache ? ""
                  : (std::filesystem::path(o.out.empty() ? o.scores : o.out).parent_path() / "msdm_features.json").string();
   if (!cache.empty()) ensure_not_input(cache, {o.scores});
+  for (const std::string* p : {&o.out, &o.plot})
+    if (!cache.empty() && !p->empty() && same_file(*p, cache))
+      throw UsageError(*p + " is the feature cache of this folder; name another file (or give --no-cache)");
 
   const bool tty = ::isatty(2);
   auto progress = [&](std::size_t done, std::size_t total) {

@@ -92,6 +92,8 @@ int run_compare(const CompareOptions& o) {
     throw UsageError("--map and --local need a metric with local values (msdm, msdm2 or all)");
   for (const std::string* out : {&o.map, &o.local})
     if (!out->empty()) ensure_not_input(*out, {o.reference, o.test});
+  if (!o.map.empty() && !o.local.empty() && same_file(o.map, o.local))
+    throw UsageError("--map and --local name the same file");
 
   // The metrics work on the flat Surface views; the OpenMesh meshes are freed
   // as soon as their view exists (peak memory), except the one a --map is
