@@ -142,16 +142,19 @@ std::vector<double> normalise_subjects(const std::vector<std::vector<double>>& s
   return mos;
 }
 
-ScoreFile read_scores(const std::string& path, const ColumnMap& columns) {
-  ScoreFile file;
-  file.path = path;
-  const std::string text = read_text(path);
-  const fs::path folder = fs::path(path).parent_path();
-  auto resolve = [&](const std::string& p) {
-    const fs::path q(p);
-    return q.is_absolute() || folder.empty() ? q.string() : (folder / q).string();
-  };
+namespace {
 
+/// A CSV file split into fields: the header and the data rows with their
+/// 1-based line numbers. Blank lines and lines starting with '#' are skipped;
+/// a UTF-8 byte order mark is dropped; the delimiter is the commonest of ',',
+/// ';' and tab in the header. Throws msdm::Error naming the file and line.
+struct CsvTable {
+  std::vector<std::string> header;
+  std::vector<std::pair<int, std::vector<std::string>>> rows;
+};
+
+CsvTable read_table(const std::string& path) {
+  const std::string text = read_text(path);
   std::vector<std::string> lines;
   {
     std::string line;
@@ -172,24 +175,66 @@ ScoreFile read_scores(const std::string& path, const ColumnMap& columns) {
     const std::size_t c = std::count(header_line.begin(), header_line.end(), d);
     if (c > best) best = c, delim = d;
   }
-  std::vector<std::string> header;
-  if (!split_line(header_line, delim, header)) throw Error(path + ":" + std::to_string(h + 1) + ": unclosed quote");
-  auto find = [&](const std::string& name) -> int {
-    for (std::size_t i = 0; i < header.size(); ++i)
-      if (lower(header[i]) == lower(name)) return static_cast<int>(i);
-    return -1;
+  CsvTable table;
+  if (!split_line(header_line, delim, table.header)) throw Error(path + ":" + std::to_string(h + 1) + ": unclosed quote");
+  std::vector<std::string> f;
+  for (std::size_t li = h + 1; li < lines.size(); ++li) {
+    const std::string t = trim(lines[li]);
+    if (t.empty() || t[0] == '#') continue;
+    const std::string where = path + ":" + std::to_string(li + 1) + ": ";
+    if (!split_line(lines[li], delim, f)) throw Error(where + "unclosed quote");
+    if (f.size() != table.header.size())
+      throw Error(where + std::to_string(f.size()) + " fields, the header has " + std::to_string(table.header.size()));
+    table.rows.emplace_back(static_cast<int>(li + 1), f);
+  }
+  return table;
+}
+
+/// Index of the column named `name` (case-insensitive), or -1.
+int column_of(const std::vector<std::string>& header, const std::string& name) {
+  for (std::size_t i = 0; i < header.size(); ++i)
+    if (lower(header[i]) == lower(name)) return static_cast<int>(i);
+  return -1;
+}
+
+/// The columns whose names start with `prefix` (case-insensitive).
+std::vector<int> columns_with_prefix(const std::vector<std::string>& header, const std::string& prefix) {
+  std::vector<int> out;
+  const std::string p = lower(prefix);
+  for (std::size_t i = 0; i < header.size(); ++i)
+    if (!p.empty() && lower(header[i]).rfind(p, 0) == 0) out.push_back(static_cast<int>(i));
+  return out;
+}
+
+}  // namespace
+
+int first_scored_line(const std::string& path) {
+  const CsvTable table = read_table(path);
+  const ColumnMap columns;
+  std::vector<int> cells = columns_with_prefix(table.header, columns.subject_prefix);
+  if (const int c = column_of(table.header, columns.mos); c >= 0) cells.push_back(c);
+  for (const auto& [line, f] : table.rows)
+    for (int c : cells)
+      if (!f[c].empty()) return line;
+  return 0;
+}
+
+ScoreFile read_scores(const std::string& path, const ColumnMap& columns) {
+  ScoreFile file;
+  file.path = path;
+  const CsvTable table = read_table(path);
+  const std::vector<std::string>& header = table.header;
+  const fs::path folder = fs::path(path).parent_path();
+  auto resolve = [&](const std::string& p) {
+    const fs::path q(p);
+    return q.is_absolute() || folder.empty() ? q.string() : (folder / q).string();
   };
   std::string all;
   for (const auto& c : header) all += (all.empty() ? "" : ", ") + c;
-  std::vector<int> subject_cols;
-  const std::string prefix = lower(columns.subject_prefix);
-  for (std::size_t i = 0; i < header.size(); ++i)
-    if (!prefix.empty() && lower(header[i]).rfind(prefix, 0) == 0) {
-      subject_cols.push_back(static_cast<int>(i));
-      file.subject_names.push_back(header[i]);
-    }
-  const int c_ref = find(columns.reference), c_test = find(columns.test), c_mos = find(columns.mos),
-            c_group = find(columns.group);
+  const std::vector<int> subject_cols = columns_with_prefix(header, columns.subject_prefix);
+  for (int c : subject_cols) file.subject_names.push_back(header[c]);
+  const int c_ref = column_of(header, columns.reference), c_test = column_of(header, columns.test),
+            c_mos = column_of(header, columns.mos), c_group = column_of(header, columns.group);
   auto missing = [&](const char* key, const std::string& name) {
     return Error(path + ": header has no column '" + name + "' (columns: " + all + "); map yours with --columns " +
                  key + "=NAME");
@@ -198,18 +243,12 @@ ScoreFile read_scores(const std::string& path, const ColumnMap& columns) {
   if (c_test < 0) throw missing("test", columns.test);
   if (c_mos < 0 && subject_cols.empty()) throw missing("mos", columns.mos);
 
-  std::vector<std::string> f;
   std::vector<std::vector<double>> subject_scores;
   bool need_eq16 = false;
-  for (std::size_t li = h + 1; li < lines.size(); ++li) {
-    const std::string t = trim(lines[li]);
-    if (t.empty() || t[0] == '#') continue;
-    const std::string where = path + ":" + std::to_string(li + 1) + ": ";
-    if (!split_line(lines[li], delim, f)) throw Error(where + "unclosed quote");
-    if (f.size() != header.size())
-      throw Error(where + std::to_string(f.size()) + " fields, the header has " + std::to_string(header.size()));
+  for (const auto& [line, f] : table.rows) {
+    const std::string where = path + ":" + std::to_string(line) + ": ";
     ScoreRow r;
-    r.line = static_cast<int>(li + 1);
+    r.line = line;
     r.reference = f[c_ref];
     r.test = f[c_test];
     if (r.reference.empty()) throw Error(where + "empty " + columns.reference);

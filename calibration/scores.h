@@ -48,6 +48,12 @@ struct ScoreFile {
 /// no subject score), and "PATH: ..." for a bad header or an empty file.
 ScoreFile read_scores(const std::string& path, const ColumnMap& columns = {});
 
+/// The 1-based line of the first row of a score file that holds an opinion
+/// score (a non-empty cell in its mos or subject_* columns, default names),
+/// or 0 when no row does (a manifest of `msdm distort` before the study).
+/// Throws msdm::Error when the file cannot be read or parsed.
+int first_scored_line(const std::string& path);
+
 /// Seed eq. 16: each subject's scores are normalised by that subject's mean
 /// and standard deviation (z-scores over the pairs the subject rated), then
 /// averaged over the subjects who rated the pair. The averages are put back

@@ -225,4 +225,20 @@ TEST_CASE("msdm distort writes the versions and a manifest, identically on a sec
   CHECK(test::run_tool("distort \"" + in + "\" \"" + dir + "/d\"", &out, &err) == 2);
   CHECK(test::run_tool("distort \"" + dir + "/missing.off\" \"" + dir + "/d\" --taubin 3", &out, &err) == 1);
   CHECK(err.find("missing.off") != std::string::npos);
+
+  // Running again into a folder whose manifest has no scores yet regenerates
+  // it; once a study has filled in a score, nothing there is written over.
+  REQUIRE(test::run_tool("distort \"" + in + "\" \"" + dir + "/c\" --noise 0.003", &out, &err) == 0);
+  std::string filled = slurp(dir + "/c/manifest.csv");
+  const auto cell = filled.find(",ball,,");
+  REQUIRE(cell != std::string::npos);
+  filled.insert(cell + 6, "7.5");  // the mos cell of the first row
+  {
+    std::ofstream(dir + "/c/manifest.csv", std::ios::binary) << filled;
+  }
+  const std::string version = slurp(dir + "/c/ball_noise_all_0.0030.off");
+  CHECK(test::run_tool("distort \"" + in + "\" \"" + dir + "/c\" --noise 0.003 --seed 9", &out, &err) == 1);
+  CHECK(err.find("already holds opinion scores (line 2)") != std::string::npos);
+  CHECK(slurp(dir + "/c/manifest.csv") == filled);
+  CHECK(slurp(dir + "/c/ball_noise_all_0.0030.off") == version);
 }

@@ -6,6 +6,7 @@
 
 #include "algorithms/distortions.h"
 #include "calibration/atomic_write.h"
+#include "calibration/scores.h"
 #include "metric/mesh_io.h"
 
 #include <fmt/core.h>
@@ -68,6 +69,20 @@ int run_distort(const DistortCli& o) {
   const fs::path out(o.outdir);
   const std::string manifest = (out / "manifest.csv").string();
   ensure_not_input(manifest, {o.input});
+  // A study fills the manifest's mos column (or subject columns) in place:
+  // never write over those scores, nor over the meshes they rate.
+  if (fs::exists(manifest)) {
+    int scored = 0;
+    try {
+      scored = first_scored_line(manifest);
+    } catch (const Error&) {
+      throw Error(manifest + " exists and is not a manifest this tool can read; nothing written (move it or choose "
+                             "another folder)");
+    }
+    if (scored > 0)
+      throw Error(manifest + " already holds opinion scores (line " + std::to_string(scored) +
+                  "); nothing written (move it or choose another folder)");
+  }
   // The reference as the manifest sees it: relative to the manifest's folder.
   fs::path ref_rel = fs::relative(fs::absolute(o.input), fs::absolute(out), ec);
   if (ec || ref_rel.empty()) ref_rel = fs::absolute(o.input);
