@@ -1512,6 +1512,18 @@ void save_values(const std::string& path, const std::vector<double>& values) {
   file.commit();
 }
 
+void check_output(const std::string& path, bool mesh) {
+  if (mesh && !format_of(path))
+    fail(path, "unknown extension " + shown(fs::path(path).extension().string()) + " (expected .off, .ply, .obj or .stl)");
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) fail(path, "is a folder, not a file name");
+  fs::path folder = fs::path(path).parent_path();
+  if (folder.empty()) folder = ".";
+  if (!fs::is_directory(folder, ec)) fail(path, "cannot be written: the folder " + folder.string() + " does not exist");
+  if (::access(folder.c_str(), W_OK) != 0)
+    fail(path, "cannot be written: the folder " + folder.string() + " is not writable (" + std::strerror(errno) + ")");
+}
+
 bool same_file(const std::string& output, const std::string& input) {
   std::error_code ec;
   if (fs::exists(output, ec) && fs::exists(input, ec)) return fs::equivalent(output, input, ec) && !ec;

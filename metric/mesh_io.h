@@ -64,6 +64,12 @@ void save_values(const std::string& path, const std::vector<double>& values);
 /// exist (links included), else the same canonical path.
 bool same_file(const std::string& a, const std::string& b);
 
+/// Throws msdm::Error now, before any work, when a file could not be written
+/// at `path` later: its folder does not exist, is not a folder or is not
+/// writable, or `path` names a folder; with `mesh`, also an extension that
+/// save_mesh does not know. (The write itself stays atomic.)
+void check_output(const std::string& path, bool mesh);
+
 /// Throws msdm::Error when `output` names the same file as one of `inputs`
 /// (nothing is ever written over an input file).
 void ensure_not_input(const std::string& output, const std::vector<std::string>& inputs);

@@ -143,6 +143,36 @@ TEST_CASE("numbers that are not finite, or negative for an unsigned option, are 
   CHECK(!std::filesystem::exists(test::temp_path("cli_nonfinite.off")));
 }
 
+TEST_CASE("an output that could not be written is refused before any work") {
+  // simplify used to decimate the whole mesh first and fail at the write
+  // (minutes on a large mesh); now every command checks its outputs up front.
+  const std::string ref = "\"" + files().ref + "\"", same = "\"" + files().same + "\"";
+  const std::string missing_dir = test::temp_path("cli_no_such_folder") + "/out.off";
+  std::filesystem::remove_all(test::temp_path("cli_no_such_folder"));
+  const std::string folder = test::temp_path("cli_a_folder.off");
+  std::filesystem::create_directories(folder);
+  struct Case {
+    std::string args, says;
+  };
+  const std::vector<Case> cases = {
+      {"simplify " + ref + " \"" + missing_dir + "\" --target-ratio 0.5", "does not exist"},
+      {"simplify " + ref + " out.xyz --target-ratio 0.5", "unknown extension '.xyz'"},
+      {"simplify " + ref + " \"" + folder + "\" --target-ratio 0.5", "is a folder"},
+      {"quantize " + ref + " \"" + missing_dir + "\" --bits 10", "does not exist"},
+      {"watermark embed " + ref + " \"" + missing_dir + "\" --key k --payload 0101 --strength 0.1", "does not exist"},
+      {"compare " + ref + " " + same + " --map \"" + missing_dir + "\"", "does not exist"},
+      {"compare " + ref + " " + same + " --local \"" + folder + "\"", "is a folder"},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.args);
+    std::string out, err;
+    CHECK(test::run_tool(c.args + " --json", &out, &err) == 1);
+    CHECK(err.find(c.says) != std::string::npos);
+    CHECK(out.empty());
+  }
+  CHECK(!std::filesystem::exists(test::temp_path("cli_no_such_folder")));
+}
+
 TEST_CASE("the library refuses MSDM weights and radii that are not finite and positive") {
   const Surface s = Surface::from_mesh(test::make_sphere(1.0, 2));
   for (const double bad : {std::nan(""), std::numeric_limits<double>::infinity(), -0.1}) {

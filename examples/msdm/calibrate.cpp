@@ -54,7 +54,10 @@ int run_calibrate(const CalibrateCli& o) {
   if (o.fit == "weights" && o.metric != "msdm") throw UsageError("--fit weights needs --metric msdm");
   if (!(o.scale > 0)) throw UsageError("--scale must be > 0");
   for (const std::string* p : {&o.out, &o.plot})
-    if (!p->empty()) ensure_not_input(*p, {o.scores});
+    if (!p->empty()) {
+      ensure_not_input(*p, {o.scores});
+      check_output(*p, false);
+    }
   if (!o.out.empty() && !o.plot.empty() && same_file(o.out, o.plot))
     throw UsageError("--out and --plot name the same file");
 

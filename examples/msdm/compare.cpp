@@ -92,6 +92,8 @@ int run_compare(const CompareOptions& o) {
     throw UsageError("--map and --local need a metric with local values (msdm, msdm2 or all)");
   for (const std::string* out : {&o.map, &o.local})
     if (!out->empty()) ensure_not_input(*out, {o.reference, o.test});
+  if (!o.map.empty()) check_output(o.map, false);  // a PLY whatever its extension
+  if (!o.local.empty()) check_output(o.local, false);
   if (!o.map.empty() && !o.local.empty() && same_file(o.map, o.local))
     throw UsageError("--map and --local name the same file");
 

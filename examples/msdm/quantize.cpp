@@ -41,6 +41,7 @@ int run_quantize(const QuantizeOptions& o) {
   if (o.min_bits > o.max_bits) throw UsageError("--min-bits must not exceed --max-bits");
   if (o.adaptive && o.bits != 0) throw UsageError("--adaptive searches the bits: give a budget, not --bits");
   ensure_not_input(o.output, {o.input});
+  check_output(o.output, true);
 
   const bool search = o.bits == 0;
   const ScoreBudget budget = resolve_budget(o.budget);

@@ -47,6 +47,7 @@ int run(const SimplifyCli& o) {
   if (o.symmetric && b.metric != ScoreMetric::msdm2)
     throw UsageError("--symmetric is a mode of MSDM2 (MSDM's projection mode has one direction)");
   ensure_not_input(o.output, {o.input});
+  check_output(o.output, true);
 
   SimplifyOptions opt;
   opt.order = o.order == "quadric" ? CollapseOrder::quadric : CollapseOrder::perceptual;

@@ -61,6 +61,7 @@ int run_embed(const WatermarkOptions& o) {
   if (!std::isnan(o.strength) && !(o.strength > 0.0 && o.strength < 0.5))
     throw UsageError("--strength must be in (0, 0.5)");
   ensure_not_input(o.output, {o.input});
+  check_output(o.output, true);
 
   const bool search = std::isnan(o.strength);
   const ScoreBudget budget = resolve_budget(o.budget);
