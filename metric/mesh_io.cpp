@@ -108,6 +108,15 @@ std::optional<Format> format_of(const std::string& path) {
   return std::nullopt;
 }
 
+/// format_of(path), or the error that names the extension.
+Format known_format(const std::string& path) {
+  const std::optional<Format> format = format_of(path);
+  if (!format)
+    fail(path,
+         "unknown extension " + shown(fs::path(path).extension().string()) + " (expected .off, .ply, .obj or .stl)");
+  return *format;
+}
+
 std::string read_whole_file(const std::string& path) {
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);
@@ -1352,14 +1361,11 @@ std::vector<std::string> LoadReport::notes() const {
 }
 
 Mesh load_mesh(const std::string& path, LoadReport* report) {
-  const std::optional<Format> format = format_of(path);
-  if (!format)
-    fail(path,
-         "unknown extension " + shown(fs::path(path).extension().string()) + " (expected .off, .ply, .obj or .stl)");
+  const Format format = known_format(path);
   std::string data = read_whole_file(path);
   if (all_space(data)) fail(path, "is empty");
   Soup soup;
-  switch (*format) {
+  switch (format) {
     case Format::off:
       soup = load_off(path, data);
       break;
@@ -1381,10 +1387,7 @@ Mesh load_mesh(const std::string& path, LoadReport* report) {
 }
 
 void save_mesh(const std::string& path, const Mesh& mesh) {
-  const std::optional<Format> format = format_of(path);
-  if (!format)
-    fail(path,
-         "unknown extension " + shown(fs::path(path).extension().string()) + " (expected .off, .ply, .obj or .stl)");
+  const Format format = known_format(path);
   std::size_t nv = 0;
   const std::vector<int> index = output_indices(mesh, nv);
   const std::size_t nf = live_faces(mesh);
@@ -1410,7 +1413,7 @@ void save_mesh(const std::string& path, const Mesh& mesh) {
     }
   };
 
-  switch (*format) {
+  switch (format) {
     case Format::off:
       out += "OFF\n" + std::to_string(nv) + " " + std::to_string(nf) + " 0\n";
       vertex_lines("");
@@ -1513,8 +1516,7 @@ void save_values(const std::string& path, const std::vector<double>& values) {
 }
 
 void check_output(const std::string& path, bool mesh) {
-  if (mesh && !format_of(path))
-    fail(path, "unknown extension " + shown(fs::path(path).extension().string()) + " (expected .off, .ply, .obj or .stl)");
+  if (mesh) known_format(path);
   std::error_code ec;
   if (fs::is_directory(path, ec)) fail(path, "is a folder, not a file name");
   fs::path folder = fs::path(path).parent_path();
@@ -1527,17 +1529,15 @@ void check_output(const std::string& path, bool mesh) {
 bool same_file(const std::string& output, const std::string& input) {
   std::error_code ec;
   if (fs::exists(output, ec) && fs::exists(input, ec)) return fs::equivalent(output, input, ec) && !ec;
-  // Absolute first: weakly_canonical leaves a relative path whose first
-  // element does not exist relative ("x.ply" against "./x.ply").
   std::error_code e1, e2;
-  const fs::path a = fs::weakly_canonical(fs::absolute(output, e1), e1);
-  const fs::path b = fs::weakly_canonical(fs::absolute(input, e2), e2);
-  if (!e1 && !e2) return a == b;
-  // weakly_canonical failed (a folder on the way cannot be searched): compare
-  // the spellings.
-  const fs::path x = fs::absolute(output, e1), y = fs::absolute(input, e2);
-  return !e1 && !e2 ? x.lexically_normal() == y.lexically_normal()
-                    : fs::path(output).lexically_normal() == fs::path(input).lexically_normal();
+  const fs::path a = fs::absolute(output, e1), b = fs::absolute(input, e2);
+  if (e1 || e2) return fs::path(output).lexically_normal() == fs::path(input).lexically_normal();
+  // Canonical where the folders can be searched (absolute first: a relative
+  // path whose first element does not exist would stay relative, "x.ply"
+  // against "./x.ply"), else the normalised spellings.
+  const fs::path ca = fs::weakly_canonical(a, e1), cb = fs::weakly_canonical(b, e2);
+  if (!e1 && !e2) return ca == cb;
+  return a.lexically_normal() == b.lexically_normal();
 }
 
 void ensure_not_input(const std::string& output, const std::vector<std::string>& inputs) {

@@ -117,8 +117,8 @@ Mesh add_noise(const Mesh& mesh, double amplitude, unsigned seed) {
   return out;
 }
 
-static std::string slurp(const std::string& path) {
-  std::ifstream in(path);
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();

@@ -42,6 +42,9 @@ Mesh make_patch(const std::function<Mesh::Point(double, double)>& map, double ex
 Mesh add_noise(const Mesh& mesh, double amplitude, unsigned seed);
 
 /// Runs the msdm tool with `args`; returns its exit code and fills stdout/stderr.
+/// The whole content of a file ("" when it cannot be read).
+std::string slurp(const std::string& path);
+
 int run_tool(const std::string& args, std::string* out = nullptr, std::string* err = nullptr);
 
 }  // namespace msdm::test

@@ -28,11 +28,6 @@ void write_file(const std::string& path, const std::string& text) {
   out << text;
 }
 
-std::string read_text_of(const std::string& path) {
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
 std::string fresh_dir(const std::string& name) {
   const std::string d = test::temp_path(name);
   fs::remove_all(d);
@@ -479,7 +474,7 @@ TEST_CASE("calibration files: round trip, predict/inverse, refused with the file
   // An undefined correlation (one pair in a group) is written as null and read back as NaN.
   c.groups["r.off"] = {std::nan(""), std::nan(""), 0, 1};
   write_calibration(d + "/undefined.json", c);
-  CHECK(read_text_of(d + "/undefined.json").find("\"spearman\": null") != std::string::npos);
+  CHECK(test::slurp(d + "/undefined.json").find("\"spearman\": null") != std::string::npos);
   const Calibration u = read_calibration(d + "/undefined.json");
   CHECK(std::isnan(u.groups.at("r.off").spearman));
   CHECK(std::isnan(u.groups.at("r.off").pearson));

@@ -1,8 +1,5 @@
 // The `msdm compare` command-line contract (issue: command-line contract).
 #include "metric/mesh_io.h"
-#include "metric/msdm.h"
-#include "metric/msdm2.h"
-#include "metric/surface.h"
 #include "support.h"
 
 #include <doctest/doctest.h>
@@ -10,7 +7,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <limits>
 #include <vector>
 
 using namespace msdm;
@@ -171,27 +167,6 @@ TEST_CASE("an output that could not be written is refused before any work") {
     CHECK(out.empty());
   }
   CHECK(!std::filesystem::exists(test::temp_path("cli_no_such_folder")));
-}
-
-TEST_CASE("the library refuses MSDM weights and radii that are not finite and positive") {
-  const Surface s = Surface::from_mesh(test::make_sphere(1.0, 2));
-  for (const double bad : {std::nan(""), std::numeric_limits<double>::infinity(), -0.1}) {
-    CAPTURE(bad);
-    MsdmOptions o;
-    o.weights.alpha = bad;
-    CHECK_THROWS_AS(msdm::msdm(s, s, o), Error);
-    o = MsdmOptions{};
-    o.window_radius = bad;
-    CHECK_THROWS_AS(msdm::msdm(s, s, o), Error);
-  }
-  MsdmOptions zero;
-  zero.weights = {0.0, 0.0, 0.0};
-  CHECK_THROWS_AS(msdm::msdm(s, s, zero), Error);
-  zero.weights = {0.0, 0.0, 1.0};  // one weight is enough
-  CHECK(msdm::msdm(s, s, zero).value == 0.0);
-  Msdm2Options o2;
-  o2.scales = 65;  // the windows' scale masks hold 64
-  CHECK_THROWS_AS(msdm2(s, s, false, o2), Error);
 }
 
 TEST_CASE("--map and --local write per-vertex values; inputs are never overwritten") {

@@ -40,13 +40,6 @@ Mesh bumpy_half_sphere(int levels) {
   return m;
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 }  // namespace
 
 TEST_CASE("uniform noise: each coordinate moves by at most A * maxdim, uniformly, deterministically") {
@@ -199,7 +192,7 @@ TEST_CASE("msdm distort writes the versions and a manifest, identically on a sec
   REQUIRE(test::run_tool("distort \"" + in + "\" \"" + dir + "/a\" --corpus seed --seed 5 --json", &out, &err) == 0);
   const auto j = nlohmann::json::parse(out);
   CHECK(j["count"] == 21);
-  const std::string manifest = slurp(dir + "/a/manifest.csv");
+  const std::string manifest = test::slurp(dir + "/a/manifest.csv");
   std::istringstream ms(manifest);
   std::string line;
   std::getline(ms, line);
@@ -214,8 +207,8 @@ TEST_CASE("msdm distort writes the versions and a manifest, identically on a sec
   REQUIRE(test::run_tool("distort \"" + in + "\" \"" + dir + "/b\" --corpus seed --seed 5", &out, &err) == 0);
   for (const auto& e : j["versions"]) {
     const std::string f = e["test"];
-    CHECK(slurp(dir + "/a/" + f) == slurp(dir + "/b/" + f));
-    CHECK(!slurp(dir + "/a/" + f).empty());
+    CHECK(test::slurp(dir + "/a/" + f) == test::slurp(dir + "/b/" + f));
+    CHECK(!test::slurp(dir + "/a/" + f).empty());
   }
   // One version on a region.
   REQUIRE(test::run_tool("distort \"" + in + "\" \"" + dir + "/c\" --noise 0.002 --region rough --json", &out, &err) == 0);
@@ -229,16 +222,16 @@ TEST_CASE("msdm distort writes the versions and a manifest, identically on a sec
   // Running again into a folder whose manifest has no scores yet regenerates
   // it; once a study has filled in a score, nothing there is written over.
   REQUIRE(test::run_tool("distort \"" + in + "\" \"" + dir + "/c\" --noise 0.003", &out, &err) == 0);
-  std::string filled = slurp(dir + "/c/manifest.csv");
+  std::string filled = test::slurp(dir + "/c/manifest.csv");
   const auto cell = filled.find(",ball,,");
   REQUIRE(cell != std::string::npos);
   filled.insert(cell + 6, "7.5");  // the mos cell of the first row
   {
     std::ofstream(dir + "/c/manifest.csv", std::ios::binary) << filled;
   }
-  const std::string version = slurp(dir + "/c/ball_noise_all_0.0030.off");
+  const std::string version = test::slurp(dir + "/c/ball_noise_all_0.0030.off");
   CHECK(test::run_tool("distort \"" + in + "\" \"" + dir + "/c\" --noise 0.003 --seed 9", &out, &err) == 1);
   CHECK(err.find("already holds opinion scores (line 2)") != std::string::npos);
-  CHECK(slurp(dir + "/c/manifest.csv") == filled);
-  CHECK(slurp(dir + "/c/ball_noise_all_0.0030.off") == version);
+  CHECK(test::slurp(dir + "/c/manifest.csv") == filled);
+  CHECK(test::slurp(dir + "/c/ball_noise_all_0.0030.off") == version);
 }

@@ -29,6 +29,24 @@ TEST_CASE("zero self-distance, in both modes") {
   CHECK(msdm::msdm(s, s).moment_C == 0.0);
 }
 
+TEST_CASE("options: weights and radii that are not finite and positive are refused") {
+  const Surface s = sphere(0.0, 1, 2);
+  for (const double bad : {std::nan(""), std::numeric_limits<double>::infinity(), -0.1}) {
+    CAPTURE(bad);
+    MsdmOptions o;
+    o.weights.alpha = bad;
+    CHECK_THROWS_AS(msdm::msdm(s, s, o), Error);
+    o = MsdmOptions{};
+    o.window_radius = bad;
+    CHECK_THROWS_AS(msdm::msdm(s, s, o), Error);
+  }
+  MsdmOptions zero;
+  zero.weights = {0.0, 0.0, 0.0};
+  CHECK_THROWS_AS(msdm::msdm(s, s, zero), Error);
+  zero.weights = {0.0, 0.0, 1.0};  // one weight is enough: S alone, exactly 0 on itself
+  CHECK(msdm::msdm(s, s, zero).value == 0.0);
+}
+
 TEST_CASE("the three pooled moments re-weight without recomputing (eq. 15)") {
   const Surface a = sphere(0.0, 1), b = sphere(0.01, 2);
   const MsdmResult r = msdm::msdm(a, b);

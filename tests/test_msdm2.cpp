@@ -23,28 +23,30 @@ Surface noisy_sphere(double amplitude, unsigned seed, int levels = 4) {
   return Surface::from_mesh(test::add_noise(test::make_sphere(1.0, levels), amplitude, seed));
 }
 
-Surface transformed(const Surface& s, double scale, const Vec3& shift) {
+/// s with every point p moved to f(p), rebuilt as a mesh so that every
+/// derived quantity (normals, beta, bounding box) is recomputed.
+template <class F>
+Surface mapped(const Surface& s, F&& f) {
   Mesh m;
-  // Rebuild a mesh so that every derived quantity (normals, beta) is recomputed.
   std::vector<Mesh::VertexHandle> vh;
-  // A quarter turn about z permutes the bounding box's sides, so maxdim (and
-  // every radius) scales with `scale` only.
-  const Eigen::Matrix3d rot = Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ()).toRotationMatrix();
   for (const Vec3& p : s.points) {
-    const Vec3 q = scale * (rot * p) + shift;
+    const Vec3 q = f(p);
     vh.push_back(m.add_vertex(Mesh::Point(q.x(), q.y(), q.z())));
   }
   for (const auto& t : s.triangles) m.add_face(vh[t[0]], vh[t[1]], vh[t[2]]);
   return Surface::from_mesh(m);
 }
 
+Surface transformed(const Surface& s, double scale, const Vec3& shift) {
+  // A quarter turn about z permutes the bounding box's sides, so maxdim (and
+  // every radius) scales with `scale` only.
+  const Eigen::Matrix3d rot = Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ()).toRotationMatrix();
+  return mapped(s, [&](const Vec3& p) -> Vec3 { return scale * (rot * p) + shift; });
+}
+
 /// s with every coordinate multiplied by `factor` (exact for a power of two).
 Surface scaled(const Surface& s, double factor) {
-  Mesh m;
-  std::vector<Mesh::VertexHandle> vh;
-  for (const Vec3& p : s.points) vh.push_back(m.add_vertex(Mesh::Point(factor * p.x(), factor * p.y(), factor * p.z())));
-  for (const auto& t : s.triangles) m.add_face(vh[t[0]], vh[t[1]], vh[t[2]]);
-  return Surface::from_mesh(m);
+  return mapped(s, [factor](const Vec3& p) -> Vec3 { return factor * p; });
 }
 
 }  // namespace
@@ -96,6 +98,15 @@ TEST_CASE("zero self-distance on a mesh without duplicate vertices") {
   CHECK(r.forward.value == 0.0);
   CHECK(r.backward.value == 0.0);
   CHECK(*std::max_element(r.forward.local.begin(), r.forward.local.end()) == 0.0);
+}
+
+TEST_CASE("more than 64 scales are refused (the windows' scale masks hold 64)") {
+  const Surface s = noisy_sphere(0.0, 1, 2);
+  Msdm2Options o;
+  o.scales = 65;
+  CHECK_THROWS_AS(msdm2(s, s, false, o), Error);
+  o.scales = 0;
+  CHECK_THROWS_AS(msdm2(s, s, false, o), Error);
 }
 
 TEST_CASE("more noise is more visible") {

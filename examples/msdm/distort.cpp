@@ -75,9 +75,9 @@ int run_distort(const DistortCli& o) {
     int scored = 0;
     try {
       scored = first_scored_line(manifest);
-    } catch (const Error&) {
-      throw Error(manifest + " exists and is not a manifest this tool can read; nothing written (move it or choose "
-                             "another folder)");
+    } catch (const Error& e) {
+      throw Error(std::string(e.what()) + "; it is not a manifest this tool can read, so nothing was written (move "
+                                          "it or choose another folder)");
     }
     if (scored > 0)
       throw Error(manifest + " already holds opinion scores (line " + std::to_string(scored) +
