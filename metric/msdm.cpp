@@ -109,7 +109,20 @@ class WindowNearest {
       scan_ = true;
       return;
     }
+    quantiles_ = false;
     for (Set& s : sets_) bucket(s);
+    if (largest_cell() > kMaxPerCell) {
+      // Far from uniform (a dense cluster and a few distant points, as on a
+      // degenerate mesh): one cell would hold most points and the search
+      // would become a scan per query. Columns and rows at the quantiles of
+      // the coordinates instead: as balanced as the coordinates allow, and as
+      // exact (the pruning needs only monotone columns and rows).
+      quantiles_ = true;
+      gu_ = gv_ = std::max(1, int(std::sqrt(double(cells))));
+      set_quantiles(au_, gu_, bu_);
+      set_quantiles(av_, gv_, bv_);
+      for (Set& s : sets_) bucket(s);
+    }
     const std::size_t n = std::max(a.size(), b.size());
     if (cx_.size() < n) {
       cx_.resize(n);
@@ -128,6 +141,7 @@ class WindowNearest {
     const std::vector<Vec3>& qp = *Q.pts;
     out.resize(qp.size());
     if (scan_) {
+      distances_ += qp.size() * P.pts->size();
       for (std::size_t i = 0; i < qp.size(); ++i) out[i] = scan(*P.pts, qp[i]);
       return;
     }
@@ -159,6 +173,7 @@ class WindowNearest {
           const Vec3& q = qen.p;
           // The distances (independent of one another) and their minimum ...
           double bd = block_distances(q, m);
+          distances_ += std::size_t(m);
           // ... then the lowest index at that minimum.
           std::size_t best = lowest_index_at(bd, m);
           const double qu = q[au_], qv = q[av_];
@@ -203,10 +218,36 @@ class WindowNearest {
     return best;
   }
 
-  // Monotone in the coordinate (rounding and truncation are), clamped to the
-  // grid as doubles before the conversion (a query may lie far outside).
-  int column(double u) const { return int(std::clamp((u - minu_) * invu_, 0.0, double(gu_ - 1))); }
-  int row(double v) const { return int(std::clamp((v - minv_) * invv_, 0.0, double(gv_ - 1))); }
+  // Monotone in the coordinate (rounding and truncation are; so is counting
+  // the quantile bounds at or below it), clamped to the grid as doubles
+  // before the conversion (a query may lie far outside).
+  int column(double u) const {
+    if (quantiles_) return int(std::upper_bound(bu_.begin(), bu_.end(), u) - bu_.begin());
+    return int(std::clamp((u - minu_) * invu_, 0.0, double(gu_ - 1)));
+  }
+  int row(double v) const {
+    if (quantiles_) return int(std::upper_bound(bv_.begin(), bv_.end(), v) - bv_.begin());
+    return int(std::clamp((v - minv_) * invv_, 0.0, double(gv_ - 1)));
+  }
+
+  /// The most points of one set in one cell.
+  int largest_cell() const {
+    int most = 0;
+    for (const Set& s : sets_)
+      for (std::size_t c = 0; c + 1 < s.start.size(); ++c) most = std::max(most, s.start[c + 1] - s.start[c]);
+    return most;
+  }
+
+  /// bounds[c - 1], c = 1 .. n - 1: the coordinate `axis` of both sets' points
+  /// at rank c / n (a point at or above it is in column c or beyond).
+  void set_quantiles(int axis, int n, std::vector<double>& bounds) {
+    coords_.clear();
+    for (const Set& s : sets_)
+      for (const Vec3& p : *s.pts) coords_.push_back(p[axis]);
+    std::sort(coords_.begin(), coords_.end());
+    bounds.resize(std::size_t(n - 1));
+    for (int c = 1; c < n; ++c) bounds[std::size_t(c - 1)] = coords_[coords_.size() * std::size_t(c) / std::size_t(n)];
+  }
 
   void bucket(Set& s) {
     const std::vector<Vec3>& pts = *s.pts;
@@ -290,6 +331,7 @@ class WindowNearest {
     const double qu = q[au_], qv = q[av_];
     auto scan_cell = [&](int cu, int cv) {
       const int cell = cu * gv_ + cv;
+      distances_ += std::size_t(P.start[cell + 1] - P.start[cell]);
       for (int e = P.start[cell], end = P.start[cell + 1]; e < end; ++e) {
         const Entry& en = P.entries[e];
         const double d = squared_distance(q, en.p.x(), en.p.y(), en.p.z());
@@ -333,21 +375,30 @@ class WindowNearest {
     }
   }
 
+  static constexpr int kMaxPerCell = 64;  ///< a uniform grid with a fuller cell: quantile columns and rows
+
   bool scan_ = true;
+  bool quantiles_ = false;  ///< columns and rows at the coordinates' quantiles (bu_, bv_), not uniform
   int au_ = 0, av_ = 1, gu_ = 1, gv_ = 1;
   double minu_ = 0, minv_ = 0, invu_ = 0, invv_ = 0;
+  std::vector<double> bu_, bv_, coords_;
   Set sets_[2];
   std::vector<double> cx_, cy_, cz_, dist_;  ///< the gathered block, and its distances
   std::vector<std::size_t> ci_;
+
+ public:
+  /// Squared distances measured since construction (the tests bound it).
+  mutable std::size_t distances_ = 0;
 };
 
 /// For each query, the index of its nearest point (see WindowNearest); a
 /// hook for the tests, which compare it with a plain scan.
-void nearest_indices(const std::vector<Vec3>& points, const std::vector<Vec3>& queries,
-                     std::vector<std::size_t>& out) {
+std::size_t nearest_indices(const std::vector<Vec3>& points, const std::vector<Vec3>& queries,
+                            std::vector<std::size_t>& out) {
   WindowNearest nn;
   nn.build(queries, points);
   nn.nearest(0, out);
+  return nn.distances_;
 }
 
 }  // namespace detail

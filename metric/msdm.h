@@ -61,9 +61,10 @@ double psychometric(double x, double a = 1.5521, double b = -4.2613);
 namespace detail {
 /// For each query, the index of its Euclidean-nearest point (ties: the lowest
 /// index), by the exact grid search of MSDM's covariance (eq. 11). Exposed so
-/// that the tests can compare it with a plain scan.
-void nearest_indices(const std::vector<Vec3>& points, const std::vector<Vec3>& queries,
-                     std::vector<std::size_t>& out);
+/// that the tests can compare it with a plain scan. Returns the number of
+/// squared distances it measured.
+std::size_t nearest_indices(const std::vector<Vec3>& points, const std::vector<Vec3>& queries,
+                            std::vector<std::size_t>& out);
 }  // namespace detail
 
 namespace detail {

@@ -215,6 +215,34 @@ TEST_CASE("window nearest-neighbour search equals the plain scan, ties and dupli
   CHECK(tied > total / 10);  // the ties are really exercised
 }
 
+TEST_CASE("window nearest-neighbour search: a dense cluster and a few far points stay exact and cheap") {
+  // A degenerate window: nearly every point within 1e-9 of one position and a
+  // few at distance 1, so that a uniform grid over the bounding box puts the
+  // cluster in one cell (the search then measured every pair: 81 s for MSDM
+  // on a 2,904-vertex mesh shrunk to a point but for one vertex).
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (const bool line : {false, true}) {
+    std::vector<Vec3> pts;
+    const int n = 3000;
+    for (int i = 0; i < n; ++i) {
+      const double t = unit(rng);
+      pts.push_back(line ? Vec3(t, t, 0.0) * 1e-9 : Vec3(unit(rng), unit(rng), 0.01 * unit(rng)) * 1e-9);
+      if (i % 10 == 0) pts.push_back(pts.back());  // exact duplicates too
+    }
+    for (int i = 0; i < 4; ++i) pts.push_back(Vec3(unit(rng), unit(rng), unit(rng)));
+    std::vector<Vec3> queries(pts.begin(), pts.begin() + n);
+    CHECK(mismatches(pts, queries) == 0);
+    std::vector<std::size_t> got;
+    const std::size_t measured = msdm::detail::nearest_indices(pts, queries, got);
+    // A scan per query measures n * |pts| (9.9M) distances. A 2-D spread
+    // cluster gets balanced cells; a cluster along a line falls on the
+    // diagonal cells of the quantile grid (about sqrt(|pts| / 4) points each).
+    CHECK(measured < std::size_t(n) * (line ? 600 : 100));
+    MESSAGE("distances measured for ", n, " queries (", std::string(line ? "line" : "patch"), "): ", measured);
+  }
+}
+
 TEST_CASE("window nearest-neighbour search: NaN, huge and tiny coordinates as the plain scan") {
   std::mt19937_64 rng(99);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
