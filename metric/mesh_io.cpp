@@ -1142,7 +1142,8 @@ std::pair<std::size_t, std::size_t> triangles_and_edges(const FlatSoup& soup) {
   };
   for_each_polygon(soup, [&](const std::vector<std::uint32_t>& corners) {
     if (corners.size() < 3) return;
-    // The fan's edges: the polygon's outline and its diagonals from corner 0.
+    // The fan's edges: the polygon's outline and its diagonals from corner 0
+    // (a concave polygon's ear diagonals differ: the count is a reservation).
     triangles += corners.size() - 2;
     for (std::size_t k = 1; k < corners.size(); ++k) edges.push_back(edge(corners[k - 1], corners[k]));
     edges.push_back(edge(corners.back(), corners[0]));
@@ -1173,6 +1174,106 @@ class MutedOpenMeshErrors {
   bool was_enabled_;
 };
 
+/// Splits one polygon into triangles, as index triples into its corner list,
+/// each in the polygon's own orientation. A convex polygon (every turn of its
+/// outline the same way about its Newell normal) is fanned from its first
+/// corner. A concave one is cut at its ears, in the plane of the normal's two
+/// smaller axes: a fan from a corner that does not see the whole outline
+/// makes triangles that overlap and leave part of the polygon uncovered.
+class PolygonTriangulator {
+ public:
+  /// Ear clipping costs up to (corners)^3; a concave polygon with more
+  /// corners than this is fanned (and counted apart).
+  static constexpr std::size_t kMaxEarCorners = 256;
+
+  enum class Kind { convex, concave, concave_fanned };
+
+  Kind operator()(const std::vector<Vec3>& p, std::vector<std::array<std::uint32_t, 3>>& out) {
+    const std::size_t n = p.size();
+    out.clear();
+    Vec3 normal = Vec3::Zero();  // Newell's normal: twice the vector area
+    for (std::size_t i = 0; i < n; ++i) normal += p[i].cross(p[(i + 1) % n]);
+    bool convex = true;
+    for (std::size_t i = 0; i < n && convex; ++i) {
+      const Vec3 &a = p[(i + n - 1) % n], &b = p[i], &c = p[(i + 1) % n];
+      convex = (b - a).cross(c - b).dot(normal) >= 0.0;
+    }
+    if (convex || n > kMaxEarCorners || !(normal.squaredNorm() > 0.0)) {
+      fan(0, n, out);
+      return convex || !(normal.squaredNorm() > 0.0) ? Kind::convex : Kind::concave_fanned;
+    }
+    // 2-D coordinates across the normal's largest axis, turned so that the
+    // outline runs counter-clockwise.
+    int axis = 0;
+    normal.cwiseAbs().maxCoeff(&axis);
+    const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+    const double sign = normal[axis] > 0 ? 1.0 : -1.0;
+    xy_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) xy_[i] = {p[i][u], sign * p[i][v]};
+    next_.resize(n);
+    prev_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      next_[i] = std::uint32_t((i + 1) % n);
+      prev_[i] = std::uint32_t((i + n - 1) % n);
+    }
+    std::size_t left = n;
+    std::uint32_t i = 0;
+    std::size_t since_clip = 0;  // corners tried since the last ear
+    while (left > 3) {
+      if (since_clip == left) {  // no ear (a self-intersecting outline): fan what is left
+        const std::uint32_t start = i;
+        std::uint32_t b = next_[start];
+        while (next_[b] != start) {
+          out.push_back({start, b, next_[b]});
+          b = next_[b];
+        }
+        return Kind::concave;
+      }
+      const std::uint32_t a = prev_[i], c = next_[i];
+      if (is_ear(a, i, c)) {
+        out.push_back({a, i, c});
+        next_[a] = c;
+        prev_[c] = a;
+        --left;
+        since_clip = 0;
+        i = a;  // a's ear status changed: try it next
+      } else {
+        ++since_clip;
+        i = c;
+      }
+    }
+    out.push_back({prev_[i], i, next_[i]});
+    return Kind::concave;
+  }
+
+ private:
+  static double cross(const std::array<double, 2>& o, const std::array<double, 2>& a,
+                      const std::array<double, 2>& b) {
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+  }
+
+  /// (a, b, c) turns left and holds no other remaining corner (on its edges
+  /// included, unless the corner sits on one of a, b, c).
+  bool is_ear(std::uint32_t a, std::uint32_t b, std::uint32_t c) const {
+    const auto &pa = xy_[a], &pb = xy_[b], &pc = xy_[c];
+    if (!(cross(pa, pb, pc) > 0.0)) return false;
+    for (std::uint32_t k = next_[c]; k != a; k = next_[k]) {
+      const auto& q = xy_[k];
+      if (q == pa || q == pb || q == pc) continue;
+      if (cross(pa, pb, q) >= 0.0 && cross(pb, pc, q) >= 0.0 && cross(pc, pa, q) >= 0.0) return false;
+    }
+    return true;
+  }
+
+  static void fan(std::uint32_t first, std::size_t n, std::vector<std::array<std::uint32_t, 3>>& out) {
+    for (std::size_t k = 1; k + 1 < n; ++k)
+      out.push_back({first, std::uint32_t(k), std::uint32_t(k + 1)});
+  }
+
+  std::vector<std::array<double, 2>> xy_;
+  std::vector<std::uint32_t> next_, prev_;
+};
+
 /// Builds the mesh, freeing the soup's parts as soon as they are used: the
 /// mesh's arrays are reserved at their final size (no growth by doubling
 /// unless faces must be split).
@@ -1191,17 +1292,31 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, LoadReport& report) {
   release(soup.points);
 
   MutedOpenMeshErrors muted;
+  PolygonTriangulator triangulate;
+  std::vector<Vec3> outline;
+  std::vector<std::array<std::uint32_t, 3>> pieces{{0, 1, 2}};
   for_each_polygon(soup, [&](const std::vector<std::uint32_t>& corners) {
     if (corners.size() < 3) {
       ++report.dropped_faces;
       return;
     }
-    if (corners.size() > 3) ++report.triangulated_polygons;
-    // Fan from the first corner.
-    for (std::size_t k = 1; k + 1 < corners.size(); ++k) {
-      Mesh::VertexHandle v[3] = {Mesh::VertexHandle(static_cast<int>(corners[0])),
-                                 Mesh::VertexHandle(static_cast<int>(corners[k])),
-                                 Mesh::VertexHandle(static_cast<int>(corners[k + 1]))};
+    if (corners.size() > 3) {
+      ++report.triangulated_polygons;
+      outline.clear();
+      for (const std::uint32_t c : corners) {
+        const Mesh::Point& q = mesh.point(Mesh::VertexHandle(static_cast<int>(c)));
+        outline.emplace_back(q[0], q[1], q[2]);
+      }
+      const auto kind = triangulate(outline, pieces);
+      report.concave_polygons += kind != PolygonTriangulator::Kind::convex;
+      report.fanned_concave_polygons += kind == PolygonTriangulator::Kind::concave_fanned;
+    } else {
+      pieces.assign(1, {0, 1, 2});
+    }
+    for (const auto& piece : pieces) {
+      Mesh::VertexHandle v[3] = {Mesh::VertexHandle(static_cast<int>(corners[piece[0]])),
+                                 Mesh::VertexHandle(static_cast<int>(corners[piece[1]])),
+                                 Mesh::VertexHandle(static_cast<int>(corners[piece[2]]))};
       const Mesh::Point a = mesh.point(v[0]), b = mesh.point(v[1]), c = mesh.point(v[2]);
       if (OpenMesh::cross(b - a, c - a).sqrnorm() == 0.0) ++report.degenerate_triangles;
       if (mesh.add_face(v[0], v[1], v[2]).is_valid()) continue;
@@ -1343,8 +1458,18 @@ std::vector<std::string> LoadReport::notes() const {
     return std::to_string(n) + " " + (n == 1 ? one : many);
   };
   std::vector<std::string> lines;
-  if (triangulated_polygons)
-    lines.push_back("triangulated " + count(triangulated_polygons, "polygon", "polygons") + " into triangles");
+  if (triangulated_polygons) {
+    std::string line = "triangulated " + count(triangulated_polygons, "polygon", "polygons") + " into triangles";
+    if (concave_polygons) {
+      line += " (" + std::to_string(concave_polygons) + " concave: cut at their ears";
+      if (fanned_concave_polygons)
+        line += ", but " + std::to_string(fanned_concave_polygons) + " of more than " +
+                std::to_string(PolygonTriangulator::kMaxEarCorners) +
+                " corners fanned from their first corner: their triangles may overlap";
+      line += ")";
+    }
+    lines.push_back(line);
+  }
   if (dropped_faces)
     lines.push_back("dropped " + count(dropped_faces, "face", "faces") +
                     " repeating a vertex index (no triangle left)");

@@ -397,6 +397,104 @@ TEST_CASE("polygons are fan-triangulated, counted, and keep their geometry") {
   }
 }
 
+TEST_CASE("concave polygons are cut at their ears: triangles that cover the polygon once, all facing its way") {
+  // A fan from a corner that does not see the whole outline makes triangles
+  // that face the other way and overlap (the dart below, fanned from corner
+  // 0, gives (0,0) (0,2) (1,1): clockwise). The expectation is independent of
+  // the triangulation: the shoelace area of the outline, and every
+  // triangle's signed area in the polygon's plane positive.
+  using Outline = std::vector<std::array<double, 3>>;
+  std::vector<Outline> polygons;
+  polygons.push_back({{0, 0, 0}, {3, 1, 0}, {0, 2, 0}, {1, 1, 0}});  // a dart, reflex at its last corner
+  Outline comb = {{5, 3, 0}, {4, 3, 0}, {4, 1, 0}, {3, 1, 0}, {3, 3, 0}, {2, 3, 0},
+                  {2, 1, 0}, {1, 1, 0}, {1, 3, 0}, {0, 3, 0}, {0, 0, 0}, {5, 0, 0}};
+  polygons.push_back(comb);  // not star-shaped from any corner
+  Outline bent = comb;
+  for (auto& q : bent) q[2] = 0.05 * q[0] * q[1];  // and not planar
+  polygons.push_back(bent);
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int k = 0; k < 40; ++k) {  // random star-shaped outlines, started anywhere
+    const int n = 4 + int(rng() % 40);
+    std::vector<double> angle(n);
+    for (double& a : angle) a = 2 * M_PI * unit(rng);
+    std::sort(angle.begin(), angle.end());
+    Outline o;
+    for (int i = 0; i < n; ++i) {
+      const double r = 0.2 + unit(rng);
+      o.push_back({r * std::cos(angle[i]), r * std::sin(angle[i]), 0.0});
+    }
+    std::rotate(o.begin(), o.begin() + rng() % n, o.end());
+    if (k % 2) std::reverse(o.begin(), o.end());  // clockwise too
+    polygons.push_back(o);
+  }
+  int concave = 0;
+  for (std::size_t i = 0; i < polygons.size(); ++i) {
+    CAPTURE(i);
+    const Outline& o = polygons[i];
+    const std::size_t n = o.size();
+    std::ostringstream obj;
+    obj.precision(17);
+    for (const auto& q : o) obj << "v " << q[0] << " " << q[1] << " " << q[2] << "\n";
+    obj << "f";
+    for (std::size_t k = 1; k <= n; ++k) obj << " " << k;
+    obj << "\n";
+    const std::string path = test::temp_path("io_concave.obj");
+    write_file(path, obj.str());
+    LoadReport report;
+    const Mesh mesh = load_mesh(path, &report);
+    REQUIRE(mesh.n_faces() == n - 2);
+    CHECK(report.triangulated_polygons == 1);
+    CHECK(report.fanned_concave_polygons == 0);
+    concave += report.concave_polygons == 1;
+    // Signed areas in the xy plane (every outline here faces +z or -z).
+    auto signed_xy = [](const std::array<double, 3>& a, const std::array<double, 3>& b, const std::array<double, 3>& c) {
+      return 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
+    };
+    double shoelace = 0;
+    for (std::size_t k = 0; k < n; ++k) shoelace += signed_xy({0, 0, 0}, o[k], o[(k + 1) % n]);
+    const double way = shoelace > 0 ? 1.0 : -1.0;
+    double sum = 0, smallest = std::numeric_limits<double>::infinity();
+    for (int f = 0; f < int(mesh.n_faces()); ++f) {
+      const auto c = corners(mesh, f);
+      std::array<std::array<double, 3>, 3> t;
+      for (int k = 0; k < 3; ++k)
+        for (int j = 0; j < 3; ++j) t[k][j] = mesh.point(Mesh::VertexHandle(c[k]))[j];
+      const double a = way * signed_xy(t[0], t[1], t[2]);
+      sum += a;
+      smallest = std::min(smallest, a);
+    }
+    CHECK(sum == doctest::Approx(std::abs(shoelace)).epsilon(1e-12));
+    CHECK(smallest > 0.0);
+  }
+  CHECK(concave > 20);  // most random outlines are concave: the ear path is exercised
+}
+
+TEST_CASE("a concave polygon of more corners than ear clipping takes is fanned, and the note says so") {
+  // A star of 300 corners (alternating radii), concave at every other corner.
+  const int n = 300;
+  std::ostringstream obj;
+  obj.precision(17);
+  for (int k = 0; k < n; ++k) {
+    const double r = k % 2 ? 0.5 : 1.0;
+    obj << "v " << r * std::cos(2 * M_PI * k / n) << " " << r * std::sin(2 * M_PI * k / n) << " 0\n";
+  }
+  obj << "f";
+  for (int k = 1; k <= n; ++k) obj << " " << k;
+  obj << "\n";
+  const std::string path = test::temp_path("io_long_concave.obj");
+  write_file(path, obj.str());
+  LoadReport report;
+  const Mesh mesh = load_mesh(path, &report);
+  CHECK(mesh.n_faces() == std::size_t(n - 2));
+  CHECK(report.concave_polygons == 1);
+  CHECK(report.fanned_concave_polygons == 1);
+  REQUIRE(report.notes().size() == 1);
+  CHECK(report.notes()[0] ==
+        "triangulated 1 polygon into triangles (1 concave: cut at their ears, but 1 of more than 256 corners fanned "
+        "from their first corner: their triangles may overlap)");
+}
+
 TEST_CASE("a polygon of many sides with repeats is triangulated in linear time") {
   // A disc of n sides whose corner list repeats every corner once more.
   const int n = 60000;
