@@ -48,6 +48,7 @@
 #include <limits>
 #include <mutex>
 #include <optional>
+#include <sstream>
 #include <streambuf>
 #include <string_view>
 #include <system_error>
@@ -1338,8 +1339,27 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, LoadReport& report) {
   release(soup.sizes);
   if (mesh.n_faces() == 0)
     fail(path, "has no face left: all " + std::to_string(report.file_faces) + " faces repeat a vertex index");
-  for (std::size_t i = 0; i < file_vertices; ++i)
-    if (mesh.is_isolated(Mesh::VertexHandle(static_cast<int>(i)))) ++report.isolated_vertices;
+  // Every radius of the metrics is a fraction of the bounding box's largest
+  // side, isolated vertices included (SPEC): say so when they widen it.
+  Vec3 lo_all = Vec3::Constant(std::numeric_limits<double>::infinity()), hi_all = -lo_all;
+  Vec3 lo_faces = lo_all, hi_faces = hi_all;
+  for (std::size_t i = 0; i < file_vertices; ++i) {
+    const Mesh::VertexHandle vh(static_cast<int>(i));
+    const Mesh::Point& q = mesh.point(vh);
+    const Vec3 p(q[0], q[1], q[2]);
+    lo_all = lo_all.cwiseMin(p);
+    hi_all = hi_all.cwiseMax(p);
+    if (mesh.is_isolated(vh)) {
+      ++report.isolated_vertices;
+    } else {
+      lo_faces = lo_faces.cwiseMin(p);
+      hi_faces = hi_faces.cwiseMax(p);
+    }
+  }
+  if (report.isolated_vertices) {
+    report.largest_side_of_faces = (hi_faces - lo_faces).maxCoeff();
+    report.largest_side = (hi_all - lo_all).maxCoeff();
+  }
   return mesh;
 }
 
@@ -1476,8 +1496,18 @@ std::vector<std::string> LoadReport::notes() const {
   if (split_vertices)
     lines.push_back("added " + count(split_vertices, "vertex", "vertices") +
                     " to split non-manifold vertices and edges");
-  if (isolated_vertices)
-    lines.push_back("kept " + count(isolated_vertices, "isolated vertex", "isolated vertices") + " (no incident face)");
+  if (isolated_vertices) {
+    std::string line = "kept " + count(isolated_vertices, "isolated vertex", "isolated vertices") + " (no incident face)";
+    // Widened by more than 1 %: every radius of the metrics grows with it.
+    if (largest_side > 1.01 * largest_side_of_faces) {
+      std::ostringstream widen;
+      widen.precision(3);
+      widen << (isolated_vertices == 1 ? "; it widens" : "; they widen") << " the bounding box's largest side from " << largest_side_of_faces << " to "
+            << largest_side << ", and every radius of the metrics with it";
+      line += widen.str();
+    }
+    lines.push_back(line);
+  }
   if (duplicate_positions)
     lines.push_back(count(duplicate_positions, "vertex", "vertices") + " at the position of an earlier vertex (kept)");
   if (degenerate_triangles)

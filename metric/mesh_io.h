@@ -25,6 +25,8 @@ struct LoadReport {
   std::size_t dropped_faces = 0;         ///< faces that repeat a vertex index (no triangle)
   std::size_t split_vertices = 0;        ///< vertices added to split non-manifold vertices and edges
   std::size_t isolated_vertices = 0;     ///< vertices with no incident face (kept, in place)
+  double largest_side = 0.0;             ///< with isolated vertices: the bounding box's largest side, all vertices
+  double largest_side_of_faces = 0.0;    ///< ... and over the vertices of faces only
   std::size_t duplicate_positions = 0;   ///< vertices at the position of an earlier vertex (kept)
   std::size_t degenerate_triangles = 0;  ///< zero-area triangles (kept)
 

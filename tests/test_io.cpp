@@ -527,6 +527,21 @@ TEST_CASE("an isolated vertex is kept in place and counted") {
   CHECK(report.split_vertices == 0);
   REQUIRE(report.notes().size() == 1);
   CHECK(report.notes()[0].find("1 isolated vertex") != std::string::npos);
+  // (7, 8, 9) is far from the faces' unit box: the note says the box grows.
+  CHECK(report.largest_side_of_faces == 1.0);
+  CHECK(report.largest_side == 9.0);
+  CHECK(report.notes()[0].find("; it widens the bounding box's largest side from 1 to 9, and every radius of the metrics with it") != std::string::npos);
+}
+
+TEST_CASE("an isolated vertex inside the faces' bounding box does not widen it, and the note says nothing of it") {
+  const std::string path = test::temp_path("io_isolated_inside.off");
+  write_file(path, "OFF\n5 4 0\n0 0 0\n1 0 0\n0.2 0.2 0.2\n0 1 0\n0 0 1\n3 0 3 1\n3 0 1 4\n3 1 3 4\n3 0 4 3\n");
+  LoadReport report;
+  load_mesh(path, &report);
+  CHECK(report.isolated_vertices == 1);
+  CHECK(report.largest_side == report.largest_side_of_faces);
+  REQUIRE(report.notes().size() == 1);
+  CHECK(report.notes()[0] == "kept 1 isolated vertex (no incident face)");
 }
 
 TEST_CASE("a vertex at the position of an earlier one is kept and counted") {
