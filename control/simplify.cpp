@@ -159,6 +159,15 @@ class Simplifier {
     if (!mesh_.is_collapse_ok(h)) return false;
     const auto v0 = mesh_.from_vertex_handle(h), v1 = mesh_.to_vertex_handle(h);
     if (mesh_.is_boundary(v0)) return false;
+    // A tetrahedron (a closed component of 4 vertices, or a valence-3 cap):
+    // is_collapse_ok lets it through, and the collapse leaves two faces on
+    // the same three vertices, back to back. The test of OpenMesh's own
+    // Decimater (BaseDecimaterT::is_collapse_legal).
+    {
+      const auto hl = mesh_.next_halfedge_handle(h), hr = mesh_.next_halfedge_handle(mesh_.opposite_halfedge_handle(h));
+      const auto vl = mesh_.to_vertex_handle(hl), vr = mesh_.to_vertex_handle(hr);
+      if (mesh_.valence(vl) == 3 && mesh_.valence(vr) == 3 && mesh_.find_halfedge(vl, vr).is_valid()) return false;
+    }
     const auto& p0 = mesh_.point(v0);
     if (box_.on_face(Vec3(p0[0], p0[1], p0[2]))) return false;
     const auto fl = mesh_.face_handle(h), fr = mesh_.face_handle(mesh_.opposite_halfedge_handle(h));

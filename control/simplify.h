@@ -77,21 +77,21 @@ struct SimplifyResult {
 
 /// Simplifies `mesh` (which starts as a copy of `reference`, or any earlier
 /// simplification of it) by halfedge collapses. Every collapse keeps the mesh
-/// manifold (OpenMesh's is_collapse_ok), flips no face normal (each changed
-/// face keeps a positive dot product with its normal before), moves no
-/// boundary vertex and no vertex that spans the bounding box (so maxdim, the
-/// metric's unit, stays that of the input). With a budget, no collapse that
-/// would take the tracked score over it is made. The result is re-measured on
-/// the mesh rebuilt from its live elements; the tracked and re-measured
-/// scores differ in rounding (MSDM2) and, for MSDM, also where exact
-/// nearest-neighbour ties of eq. 11 fall to the halfedge order, which the
-/// rebuild changes: a run whose re-measured score exceeds the budget is
-/// repeated with the budget lowered by twice the excess, up to 4 runs; the
-/// caller checks `value` against the budget. Throws msdm::Error as msdm2() or
-/// msdm(), when the options mix the metrics (a budget of the other metric,
-/// `symmetric` with MSDM), and when geometry_cap is set without a target
-/// count or with the quadric order. At the end the mesh is rebuilt from its
-/// live vertices and faces, in their order.
+/// manifold (OpenMesh's is_collapse_ok and its Decimater's tetrahedron test),
+/// flips no face normal (each changed face keeps a positive dot product with
+/// its normal before), moves no boundary vertex and no vertex that spans the
+/// bounding box (so maxdim, the metric's unit, stays that of the input). With a
+/// budget, no collapse that would take the tracked score over it is made. The
+/// result is re-measured on the mesh rebuilt from its live elements; the
+/// tracked and re-measured scores differ in rounding (MSDM2) and, for MSDM,
+/// also where exact nearest-neighbour ties of eq. 11 fall to the halfedge
+/// order, which the rebuild changes: a run whose re-measured score exceeds the
+/// budget is repeated with the budget lowered by twice the excess, up to 4
+/// runs; the caller checks `value` against the budget. Throws msdm::Error as
+/// msdm2() or msdm(), when the options mix the metrics (a budget of the other
+/// metric, `symmetric` with MSDM), and when geometry_cap is set without a
+/// target count or with the quadric order. At the end the mesh is rebuilt from
+/// its live vertices and faces, in their order.
 SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions& options);
 
 }  // namespace msdm

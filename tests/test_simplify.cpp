@@ -16,6 +16,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <set>
 
 using namespace msdm;
 using nlohmann::json;
@@ -214,6 +215,47 @@ TEST_CASE("simplify: quadrics are area-weighted, so their errors scale as the fo
   bool same = true;
   for (auto v : a.vertices()) same = same && b.point(v) == 2.0 * a.point(v);
   CHECK(same);
+}
+
+TEST_CASE("simplify: a closed component stops at a tetrahedron, never two faces on the same three vertices") {
+  // OpenMesh's is_collapse_ok allows collapsing an edge of a tetrahedron
+  // (every one of its 12 halfedges); the collapse leaves two faces on the same
+  // three vertices, back to back. A sphere with a tetrahedron and an
+  // octahedron beside it, simplified as far as it goes.
+  Mesh reference = bumpy_sphere(2);
+  auto add = [&reference](std::vector<Mesh::Point> pts, const std::vector<std::array<int, 3>>& faces) {
+    std::vector<Mesh::VertexHandle> v;
+    for (const auto& p : pts) v.push_back(reference.add_vertex(p));
+    for (const auto& f : faces) REQUIRE(reference.add_face(v[f[0]], v[f[1]], v[f[2]]).is_valid());
+  };
+  add({{3, 0, 0}, {3.3, 0, 0}, {3, 0.3, 0}, {3, 0, 0.3}}, {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}});
+  add({{0, 3.3, 0}, {0, 2.7, 0}, {0.3, 3, 0}, {-0.3, 3, 0}, {0, 3, 0.3}, {0, 3, -0.3}},
+      {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}});
+  for (CollapseOrder order : {CollapseOrder::perceptual, CollapseOrder::quadric}) {
+    CAPTURE(int(order));
+    Mesh mesh = reference;
+    SimplifyOptions opt;
+    opt.order = order;
+    opt.target_vertices = 3;  // below what any closed surface can keep
+    simplify(reference, mesh, opt);
+    // Three closed components, each at least a tetrahedron, none two-faced.
+    std::set<std::array<int, 3>> seen;
+    std::size_t twice = 0, faces = 0;
+    for (auto f : mesh.faces()) {
+      std::array<int, 3> c{};
+      int k = 0;
+      for (auto v : mesh.fv_range(f)) c[k++] = v.idx();
+      std::sort(c.begin(), c.end());
+      twice += !seen.insert(c).second;
+      ++faces;
+    }
+    CHECK(twice == 0);
+    std::size_t vertices = 0;
+    for (auto v : mesh.vertices()) vertices += !mesh.is_isolated(v);
+    CHECK(vertices == 12);  // three tetrahedra: nothing closed goes below 4 vertices
+    CHECK(faces == 12);
+    for (auto e : mesh.edges()) CHECK(!mesh.is_boundary(e));
+  }
 }
 
 TEST_CASE("simplify: the geometry cap bounds every collapse's quadric error and keeps the shape closer") {
