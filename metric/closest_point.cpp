@@ -35,6 +35,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <unordered_set>
 
 namespace msdm {
 
@@ -113,6 +114,15 @@ namespace {
 
 struct Triangle {
   Vec3 a, b, c;
+};
+
+// Hash of a point's coordinates (equal points, -0 written as 0, hash alike).
+struct PointHash {
+  std::size_t operator()(const Vec3& p) const {
+    std::size_t h = 0;
+    for (int k = 0; k < 3; ++k) h = h * 0x9E3779B97F4A7C15ULL ^ std::hash<double>()(p[k]);
+    return h;
+  }
 };
 
 // A member of a radius class: the triangle's corners (indices into the
@@ -210,6 +220,14 @@ struct ClosestPointIndex::Impl {
 
 namespace {
 
+thread_local std::uint64_t triangle_tests = 0;  // detail::closest_point_tests()
+
+}  // namespace
+
+std::uint64_t detail::closest_point_tests() { return triangle_tests; }
+
+namespace {
+
 // nanoflann result set doing branch and bound: each centre the traversal
 // reports is tested exactly against its triangle, and the search radius it
 // reports back shrinks with the best distance found so far.
@@ -229,6 +247,7 @@ class BoundedSearch {
     const double reach = (*best_ + tie_tolerance(*best_, absolute_tolerance_) + m.radius) * (1.0 + 1e-9) + slack_;
     if (centre_dist2 > reach * reach) return true;
     const std::vector<Vec3>& pts = *cls_.points;
+    ++tests_;
     const Vec3 p = closest_on_triangle(q_, pts[m.v[0]], pts[m.v[1]], pts[m.v[2]]);
     const double d = (q_ - p).norm();
     if (d < *best_) {
@@ -242,6 +261,7 @@ class BoundedSearch {
   }
   double worstDist() const { return radius2_; }
   bool full() const { return true; }
+  std::uint64_t tests() const { return tests_; }
 
  private:
   void update_radius() {
@@ -267,6 +287,7 @@ class BoundedSearch {
   double* best_;
   std::vector<Candidate>* candidates_;
   double radius2_ = 0.0;
+  std::uint64_t tests_ = 0;  // exact triangle tests made
 };
 
 }  // namespace
@@ -278,6 +299,7 @@ SurfacePoint ClosestPointIndex::Impl::closest(const Vec3& q, std::vector<Candida
   for (const auto& cls : classes) {
     BoundedSearch search(absolute_tolerance, slack, *cls, q, &best, &candidates);
     cls->tree->findNeighbors(search, query, nanoflann::SearchParams());
+    triangle_tests += search.tests();
   }
   // SPEC tie rule: lowest face index within the tolerance of the minimum
   // (face -1 only with non-finite coordinates).
@@ -359,7 +381,21 @@ ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std:
     // member's own radius); triangles of radius 0 join the last class. The cuts
     // follow the data, so a mesh of near-uniform triangles gets a single class.
     // One pass over the triangles per class.
+    // Triangles whose three corners are one point, at a point where an
+    // earlier such triangle is, can never win: their distance is that of the
+    // earlier one, bit for bit, and the tie rule takes the lower face index.
+    // They are left out (class -2), so that thousands of them stacked at one
+    // point (junk of a broken exporter) do not make every query near it test
+    // them all.
     std::vector<int> class_of(nf, -1);
+    {
+      std::unordered_set<Vec3, PointHash> seen;
+      for (std::int64_t f = 0; f < nf; ++f)
+        if (radius[f] == 0.0) {
+          const Vec3& a = points[triangles[f][0]];
+          if (a.allFinite() && !seen.insert(a + Vec3::Zero()).second) class_of[f] = -2;  // + 0: -0 as 0
+        }
+    }
     int n_classes = 0;
     double top = 0.0;
     for (std::int64_t f = 0; f < nf; ++f) top = std::max(top, radius[f]);
@@ -378,12 +414,8 @@ ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std:
     }
     if (n_classes == 0) n_classes = 1;  // every triangle is a point
     std::vector<std::vector<int>> members(n_classes);
-    if (n_classes == 1) {
-      members[0].resize(nf);
-      for (std::int64_t f = 0; f < nf; ++f) members[0][f] = int(f);
-    } else {
-      for (std::int64_t f = 0; f < nf; ++f) members[class_of[f] >= 0 ? class_of[f] : n_classes - 1].push_back(int(f));
-    }
+    for (std::int64_t f = 0; f < nf; ++f)
+      if (class_of[f] != -2) members[class_of[f] >= 0 ? class_of[f] : n_classes - 1].push_back(int(f));
     std::vector<int>().swap(class_of);
 
     // Within a class, members go in Morton order of their centroids, so that

@@ -4,6 +4,7 @@
 #include "metric/surface.h"
 
 #include <array>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -46,6 +47,10 @@ ClosestPointTolerance closest_point_tolerance(const std::vector<Vec3>& points,
                                               const std::vector<char>& alive = {});
 
 namespace detail {
+
+/// Exact point-triangle tests made by ClosestPointIndex::closest on the
+/// calling thread since it started (the tests bound the work per query).
+std::uint64_t closest_point_tests();
 
 /// A triangle a closest-point search evaluated: its distance to the query,
 /// its face index and its closest point (closest_point_on_triangle).

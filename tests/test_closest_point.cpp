@@ -5,7 +5,6 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -306,7 +305,7 @@ TEST_CASE("closest_points does not depend on the thread count") {
   }
 }
 
-TEST_CASE("closest_points speed: 100k queries on a 100k-face surface (reported, not asserted tightly)") {
+TEST_CASE("closest points on a 100k-face surface: a few exact triangle tests per query, answers as brute force") {
   // Cylinder of 400 x 125 quads: 50400 vertices, 100000 faces; queries are the
   // vertices of a finer noisy cylinder plus random points near the surface.
   const msdm::Surface s = surface_of(msdm::test::add_noise(msdm::test::make_cylinder(1.0, 3.0, 400, 125), 1e-3, 5));
@@ -314,21 +313,51 @@ TEST_CASE("closest_points speed: 100k queries on a 100k-face surface (reported, 
   std::vector<Vec3> queries = other.points;
   auto extra = near_surface(s.points, s.triangles, 100000 - queries.size(), 0.01, 7);
   queries.insert(queries.end(), extra.begin(), extra.end());
-  auto t0 = std::chrono::steady_clock::now();
   const ClosestPointIndex index(s);
-  auto t1 = std::chrono::steady_clock::now();
-  const auto found = msdm::closest_points(index, queries, 2);
-  auto t2 = std::chrono::steady_clock::now();
-  const double build = std::chrono::duration<double>(t1 - t0).count();
-  const double query = std::chrono::duration<double>(t2 - t1).count();
-  MESSAGE("index over " << s.face_count() << " faces built in " << build << " s; " << queries.size()
-                        << " queries on 2 threads in " << query << " s");
-  CHECK(found.size() == queries.size());
-  CHECK(query < 2.0);  // generous: catches a fall back to brute force, not noise
+  // The work, counted (deterministic; the time is bench/'s): a fall back to
+  // brute force would test 100000 triangles a query.
+  const std::uint64_t before = msdm::detail::closest_point_tests();
+  std::vector<SurfacePoint> found;
+  for (const Vec3& q : queries) found.push_back(index.closest(q));
+  const double per_query = double(msdm::detail::closest_point_tests() - before) / double(queries.size());
+  MESSAGE("exact triangle tests per query: " << per_query);
+  CHECK(per_query < 30.0);
+  const auto parallel = msdm::closest_points(index, queries, 2);  // the same on 2 threads
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < queries.size(); ++i)
+    differ += parallel[i].face != found[i].face || parallel[i].distance != found[i].distance;
+  CHECK(differ == 0);
   // Spot-check against brute force.
   for (std::size_t i = 0; i < queries.size(); i += 5003) {
     const SurfacePoint expected = brute_force(s.points, s.triangles, queries[i]);
     CHECK(found[i].face == expected.face);
     CHECK(found[i].distance == expected.distance);
   }
+}
+
+TEST_CASE("thousands of point triangles stacked at one point: exact, and a query there tests a few of them") {
+  // Junk of a broken exporter: 5,000 triangles whose corners all sit at one
+  // point (their own vertices), beside a sphere. Every one of them is at the
+  // same distance from any query; the first wins (lowest face index). Before
+  // they were left out of the index, a query near them tested all 5,000.
+  const msdm::Surface sphere = surface_of(msdm::test::add_noise(msdm::test::make_sphere(1.0, 3), 1e-3, 8));
+  std::vector<Vec3> points = sphere.points;
+  Triangles tris = sphere.triangles;
+  const Vec3 junk(0.2, -0.1, 0.05);
+  for (int k = 0; k < 5000; ++k) {
+    const int i = int(points.size());
+    points.insert(points.end(), {junk, junk, junk});
+    tris.push_back({i, i + 1, i + 2});
+    if (k == 2500) tris.push_back({0, 1, 2});  // a real triangle between them
+  }
+  std::vector<Vec3> queries = random_points(300, Vec3::Constant(-1.2), Vec3::Constant(1.2), 9);
+  for (int k = 0; k < 100; ++k) queries.push_back(junk + 1e-3 * Vec3(k % 3, k % 5, k % 7));
+  queries.push_back(junk);
+  compare_with_brute_force(points, tris, queries);
+  const ClosestPointIndex index(points, tris);
+  const std::uint64_t before = msdm::detail::closest_point_tests();
+  const SurfacePoint at = index.closest(junk);
+  CHECK(msdm::detail::closest_point_tests() - before < 100);
+  CHECK(at.face == int(sphere.triangles.size()));  // the first of the stack
+  CHECK(at.distance == 0.0);
 }
