@@ -63,4 +63,26 @@ QuantizationReport quantize_positions(Mesh& mesh, int bits) {
   return r;
 }
 
+FaceChanges face_changes(const Mesh& before, const Mesh& after) {
+  if (before.n_vertices() != after.n_vertices() || before.n_faces() != after.n_faces())
+    throw Error("face_changes: the meshes differ in vertex or face count (" + std::to_string(before.n_vertices()) +
+                " and " + std::to_string(after.n_vertices()) + " vertices, " + std::to_string(before.n_faces()) +
+                " and " + std::to_string(after.n_faces()) + " faces)");
+  FaceChanges out;
+  auto normal = [](const Mesh& m, Mesh::FaceHandle f) {
+    auto h = m.halfedge_handle(f);
+    const Mesh::Point& a = m.point(m.from_vertex_handle(h));
+    const Mesh::Point& b = m.point(m.to_vertex_handle(h));
+    const Mesh::Point& c = m.point(m.to_vertex_handle(m.next_halfedge_handle(h)));
+    return OpenMesh::cross(b - a, c - a);  // twice the area, along the normal
+  };
+  for (auto f : before.faces()) {
+    const auto n0 = normal(before, f), n1 = normal(after, Mesh::FaceHandle(f.idx()));
+    const bool had_area = n0.sqrnorm() > 0.0, has_area = n1.sqrnorm() > 0.0;
+    out.collapsed += had_area && !has_area;
+    out.flipped += had_area && has_area && OpenMesh::dot(n0, n1) < 0.0;
+  }
+  return out;
+}
+
 }  // namespace msdm

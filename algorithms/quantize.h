@@ -54,4 +54,17 @@ double quantize_coordinate(double x, double origin, double step, double max_inde
 /// has no vertex, or its bounding box is a single point.
 QuantizationReport quantize_positions(Mesh& mesh, int bits);
 
+/// What moving the vertices did to the faces: `after` is `before` with other
+/// positions (same connectivity). Quantization can fold faces over or flatten
+/// them to zero area; the metrics compare curvature and do not see movement
+/// within a plane, so a flat mesh scores 0 even when its faces fold.
+struct FaceChanges {
+  std::size_t collapsed = 0;  ///< faces of positive area before, zero area after
+  std::size_t flipped = 0;    ///< faces whose normal turned by more than 90 degrees
+};
+
+/// The face changes from `before` to `after`; throws msdm::Error when their
+/// vertex or face counts differ.
+FaceChanges face_changes(const Mesh& before, const Mesh& after);
+
 }  // namespace msdm

@@ -181,6 +181,52 @@ TEST_CASE("msdm quantize: JSON contract, budgets, output within step/2") {
   CHECK(j["value"].get<double>() <= 0.3);
 }
 
+TEST_CASE("face_changes counts faces flattened to zero area and faces folded over") {
+  // Two triangles of a unit square: (0, 1, 2) and (0, 2, 3).
+  Mesh before;
+  const Mesh::VertexHandle v[4] = {before.add_vertex({0, 0, 0}), before.add_vertex({1, 0, 0}),
+                                   before.add_vertex({1, 1, 0}), before.add_vertex({0, 1, 0})};
+  before.add_face(v[0], v[1], v[2]);
+  before.add_face(v[0], v[2], v[3]);
+  Mesh after = before;
+  CHECK(face_changes(before, after).collapsed == 0);
+  CHECK(face_changes(before, after).flipped == 0);
+  after.point(v[1]) = {0.5, 0.5, 0};  // on the diagonal: face 0 has no area left
+  CHECK(face_changes(before, after).collapsed == 1);
+  CHECK(face_changes(before, after).flipped == 0);
+  after.point(v[1]) = {0.2, 0.8, 0};  // across the diagonal: face 0 folds over
+  CHECK(face_changes(before, after).collapsed == 0);
+  CHECK(face_changes(before, after).flipped == 1);
+  after.point(v[1]) = {1, 0, 0.3};  // out of the plane, normal turned by less than 90 degrees
+  CHECK(face_changes(before, after).flipped == 0);
+  Mesh fewer = before;
+  fewer.add_vertex({2, 2, 2});
+  CHECK_THROWS_AS(face_changes(before, fewer), Error);
+}
+
+TEST_CASE("msdm quantize: faces flattened or folded by the bits are reported, with the score 0 of a flat mesh") {
+  // A flat grid: MSDM2 is 0 at every bit depth (no curvature), even at one
+  // bit where nearly every face has no area left.
+  const std::string in = test::temp_path("quant_flat.off"), out = test::temp_path("quant_flat_out.off");
+  save_mesh(in, test::make_plane(1.0, 10));
+  std::string o, e;
+  REQUIRE(test::run_tool("quantize " + q(in) + " " + q(out) + " --bits 1 --metric msdm2 --json", &o, &e) == 0);
+  const json j = json::parse(o);
+  CHECK(j["value"].get<double>() == 0.0);
+  const Mesh a = load_mesh(in), b = load_mesh(out);
+  const FaceChanges expected = face_changes(a, b);
+  CHECK(expected.collapsed > a.n_faces() / 2);
+  CHECK(j["faces"]["collapsed"] == expected.collapsed);
+  CHECK(j["faces"]["flipped"] == expected.flipped);
+  CHECK(e.find("faces collapse to zero area") != std::string::npos);
+  CHECK(e.find("the score is 0 all the same") != std::string::npos);
+  // Enough bits: nothing to report.
+  REQUIRE(test::run_tool("quantize " + q(in) + " " + q(out) + " --bits 16 --metric msdm2 --json", &o, &e) == 0);
+  CHECK(json::parse(o)["faces"]["collapsed"] == 0);
+  CHECK(json::parse(o)["faces"]["flipped"] == 0);
+  CHECK(e.find("faces collapse") == std::string::npos);
+}
+
 TEST_CASE("msdm quantize: bad input and usage exit codes") {
   const std::string in = test::temp_path("quant_bad_in.off"), out = test::temp_path("quant_bad_out.off");
   save_mesh(in, test::make_sphere(1.0, 2));

@@ -84,7 +84,17 @@ int run_quantize(const QuantizeOptions& o) {
     value = score(out);
     curve.emplace_back(bits, value);
   }
-  save_mesh(o.output, o.adaptive ? ad.quantized : out);
+  const Mesh& written = o.adaptive ? ad.quantized : out;
+  save_mesh(o.output, written);
+  const FaceChanges faces = face_changes(mesh, written);
+  if (faces.collapsed || faces.flipped)
+    note(fmt::format("{}: {} of {} faces collapse to zero area and {} fold over (normal turned by more than 90 "
+                     "degrees){}",
+                     o.output, faces.collapsed, mesh.n_faces(), faces.flipped,
+                     (o.adaptive ? ad.value : value) == 0.0
+                         ? "; the score is 0 all the same: the metrics compare curvature, which nothing changes "
+                           "within a flat region"
+                         : ""));
 
   const double maxdim = scorer.reference().maxdim();
   if (o.json) {
@@ -105,6 +115,7 @@ int run_quantize(const QuantizeOptions& o) {
     j["max_coordinate_error"] = q.max_coordinate_error;
     j["maxdim"] = maxdim;
     j["vertices"] = out.n_vertices();
+    j["faces"] = {{"collapsed", faces.collapsed}, {"flipped", faces.flipped}};  // of the mesh written
     j["input"] = o.input;
     j["output"] = o.output;
     if (o.adaptive) {
