@@ -1176,18 +1176,23 @@ class MutedOpenMeshErrors {
 };
 
 /// Splits one polygon into triangles, as index triples into its corner list,
-/// each in the polygon's own orientation. A convex polygon (every turn of its
-/// outline the same way about its Newell normal) is fanned from its first
-/// corner. A concave one is cut at its ears, in the plane of the normal's two
-/// smaller axes: a fan from a corner that does not see the whole outline
-/// makes triangles that overlap and leave part of the polygon uncovered.
+/// each in the polygon's own orientation. The fan from the first corner, as
+/// OpenMesh's triangulate() makes it, whenever it covers the polygon: always
+/// for a convex polygon (every turn of its outline the same way about its
+/// Newell normal), and for a concave one when every fan triangle turns the
+/// polygon's way (then they cover it exactly once). Otherwise, as MeshLab and
+/// Assimp do, the polygon is cut at its ears, in the plane of the normal's two
+/// smaller axes: such a fan folds triangles over and leaves part of the
+/// polygon uncovered. Keeping the fan wherever it is sound keeps the
+/// triangles (and so MSDM's same-connectivity test) independent of the
+/// positions for all but those polygons.
 class PolygonTriangulator {
  public:
-  /// Ear clipping costs up to (corners)^3; a concave polygon with more
-  /// corners than this is fanned (and counted apart).
+  /// Ear clipping costs up to (corners)^3; a polygon with more corners than
+  /// this is fanned (and counted apart) even where its fan folds.
   static constexpr std::size_t kMaxEarCorners = 256;
 
-  enum class Kind { convex, concave, concave_fanned };
+  enum class Kind { fan, ears, folded_fan };
 
   Kind operator()(const std::vector<Vec3>& p, std::vector<std::array<std::uint32_t, 3>>& out) {
     const std::size_t n = p.size();
@@ -1199,10 +1204,7 @@ class PolygonTriangulator {
       const Vec3 &a = p[(i + n - 1) % n], &b = p[i], &c = p[(i + 1) % n];
       convex = (b - a).cross(c - b).dot(normal) >= 0.0;
     }
-    if (convex || n > kMaxEarCorners || !(normal.squaredNorm() > 0.0)) {
-      fan(0, n, out);
-      return convex || !(normal.squaredNorm() > 0.0) ? Kind::convex : Kind::concave_fanned;
-    }
+    if (convex || !(normal.squaredNorm() > 0.0)) return fan(n, out);
     // 2-D coordinates across the normal's largest axis, turned so that the
     // outline runs counter-clockwise.
     int axis = 0;
@@ -1211,6 +1213,13 @@ class PolygonTriangulator {
     const double sign = normal[axis] > 0 ? 1.0 : -1.0;
     xy_.resize(n);
     for (std::size_t i = 0; i < n; ++i) xy_[i] = {p[i][u], sign * p[i][v]};
+    bool fan_folds = false;
+    for (std::size_t k = 1; k + 1 < n && !fan_folds; ++k) fan_folds = !(cross(xy_[0], xy_[k], xy_[k + 1]) > 0.0);
+    if (!fan_folds) return fan(n, out);
+    if (n > kMaxEarCorners) {
+      fan(n, out);
+      return Kind::folded_fan;
+    }
     next_.resize(n);
     prev_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
@@ -1228,7 +1237,7 @@ class PolygonTriangulator {
           out.push_back({start, b, next_[b]});
           b = next_[b];
         }
-        return Kind::concave;
+        return Kind::ears;
       }
       const std::uint32_t a = prev_[i], c = next_[i];
       if (is_ear(a, i, c)) {
@@ -1244,7 +1253,7 @@ class PolygonTriangulator {
       }
     }
     out.push_back({prev_[i], i, next_[i]});
-    return Kind::concave;
+    return Kind::ears;
   }
 
  private:
@@ -1266,9 +1275,9 @@ class PolygonTriangulator {
     return true;
   }
 
-  static void fan(std::uint32_t first, std::size_t n, std::vector<std::array<std::uint32_t, 3>>& out) {
-    for (std::size_t k = 1; k + 1 < n; ++k)
-      out.push_back({first, std::uint32_t(k), std::uint32_t(k + 1)});
+  static Kind fan(std::size_t n, std::vector<std::array<std::uint32_t, 3>>& out) {
+    for (std::size_t k = 1; k + 1 < n; ++k) out.push_back({0, std::uint32_t(k), std::uint32_t(k + 1)});
+    return Kind::fan;
   }
 
   std::vector<std::array<double, 2>> xy_;
@@ -1309,8 +1318,8 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, LoadReport& report) {
         outline.emplace_back(q[0], q[1], q[2]);
       }
       const auto kind = triangulate(outline, pieces);
-      report.concave_polygons += kind != PolygonTriangulator::Kind::convex;
-      report.fanned_concave_polygons += kind == PolygonTriangulator::Kind::concave_fanned;
+      report.ear_cut_polygons += kind == PolygonTriangulator::Kind::ears;
+      report.folded_fan_polygons += kind == PolygonTriangulator::Kind::folded_fan;
     } else {
       pieces.assign(1, {0, 1, 2});
     }
@@ -1480,12 +1489,17 @@ std::vector<std::string> LoadReport::notes() const {
   std::vector<std::string> lines;
   if (triangulated_polygons) {
     std::string line = "triangulated " + count(triangulated_polygons, "polygon", "polygons") + " into triangles";
-    if (concave_polygons) {
-      line += " (" + std::to_string(concave_polygons) + " concave: cut at their ears";
-      if (fanned_concave_polygons)
-        line += ", but " + std::to_string(fanned_concave_polygons) + " of more than " +
-                std::to_string(PolygonTriangulator::kMaxEarCorners) +
-                " corners fanned from their first corner: their triangles may overlap";
+    std::vector<std::string> parts;
+    if (ear_cut_polygons)
+      parts.push_back(std::to_string(ear_cut_polygons) +
+                      " concave, whose fan from the first corner would fold, cut at their ears");
+    if (folded_fan_polygons)
+      parts.push_back(std::to_string(folded_fan_polygons) + " of more than " +
+                      std::to_string(PolygonTriangulator::kMaxEarCorners) +
+                      " corners fanned all the same: their triangles fold over and overlap");
+    if (!parts.empty()) {
+      line += " (" + parts[0];
+      for (std::size_t k = 1; k < parts.size(); ++k) line += "; " + parts[k];
       line += ")";
     }
     lines.push_back(line);

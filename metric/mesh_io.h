@@ -20,8 +20,8 @@ struct LoadReport {
   std::size_t file_vertices = 0;         ///< vertices in the file
   std::size_t file_faces = 0;            ///< faces (polygons) in the file
   std::size_t triangulated_polygons = 0; ///< polygons of more than 3 sides, split into triangles
-  std::size_t concave_polygons = 0;      ///< of those, concave ones (cut at their ears, not fanned)
-  std::size_t fanned_concave_polygons = 0;  ///< concave ones too long for ear clipping (fanned all the same)
+  std::size_t ear_cut_polygons = 0;      ///< of those, concave ones whose fan would fold: cut at their ears
+  std::size_t folded_fan_polygons = 0;   ///< such ones too long for ear clipping: fanned all the same
   std::size_t dropped_faces = 0;         ///< faces that repeat a vertex index (no triangle)
   std::size_t split_vertices = 0;        ///< vertices added to split non-manifold vertices and edges
   std::size_t isolated_vertices = 0;     ///< vertices with no incident face (kept, in place)

@@ -445,8 +445,8 @@ TEST_CASE("concave polygons are cut at their ears: triangles that cover the poly
     const Mesh mesh = load_mesh(path, &report);
     REQUIRE(mesh.n_faces() == n - 2);
     CHECK(report.triangulated_polygons == 1);
-    CHECK(report.fanned_concave_polygons == 0);
-    concave += report.concave_polygons == 1;
+    CHECK(report.folded_fan_polygons == 0);
+    concave += report.ear_cut_polygons == 1;
     // Signed areas in the xy plane (every outline here faces +z or -z).
     auto signed_xy = [](const std::array<double, 3>& a, const std::array<double, 3>& b, const std::array<double, 3>& c) {
       return 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
@@ -467,10 +467,26 @@ TEST_CASE("concave polygons are cut at their ears: triangles that cover the poly
     CHECK(sum == doctest::Approx(std::abs(shoelace)).epsilon(1e-12));
     CHECK(smallest > 0.0);
   }
-  CHECK(concave > 20);  // most random outlines are concave: the ear path is exercised
+  CHECK(concave > 20);  // most random outlines fold their fan: the ear path is exercised
 }
 
-TEST_CASE("a concave polygon of more corners than ear clipping takes is fanned, and the note says so") {
+TEST_CASE("a concave polygon whose fan covers it keeps the fan (the triangles do not depend on the positions)") {
+  // An L from its reflex corner, and a dart whose reflex corner is the first:
+  // every fan triangle turns the polygon's way, so the fan covers it once.
+  for (const std::string& text : {std::string("v 1 1 0\nv 1 2 0\nv 0 2 0\nv 0 0 0\nv 2 0 0\nv 2 1 0\nf 1 2 3 4 5 6\n"),
+                                 std::string("v 1 1 0\nv 0 0 0\nv 3 1 0\nv 0 2 0\nf 1 2 3 4\n")}) {
+    const std::string path = test::temp_path("io_concave_fan.obj");
+    write_file(path, text);
+    LoadReport report;
+    const Mesh mesh = load_mesh(path, &report);
+    CHECK(report.ear_cut_polygons == 0);
+    for (int f = 0; f < int(mesh.n_faces()); ++f) CHECK(corners(mesh, f) == std::array<int, 3>{0, f + 1, f + 2});
+    REQUIRE(report.notes().size() == 1);
+    CHECK(report.notes()[0] == "triangulated 1 polygon into triangles");
+  }
+}
+
+TEST_CASE("a polygon of more corners than ear clipping takes is fanned even where the fan folds, and the note says so") {
   // A star of 300 corners (alternating radii), concave at every other corner.
   const int n = 300;
   std::ostringstream obj;
@@ -487,12 +503,12 @@ TEST_CASE("a concave polygon of more corners than ear clipping takes is fanned, 
   LoadReport report;
   const Mesh mesh = load_mesh(path, &report);
   CHECK(mesh.n_faces() == std::size_t(n - 2));
-  CHECK(report.concave_polygons == 1);
-  CHECK(report.fanned_concave_polygons == 1);
+  CHECK(report.ear_cut_polygons == 0);
+  CHECK(report.folded_fan_polygons == 1);
   REQUIRE(report.notes().size() == 1);
   CHECK(report.notes()[0] ==
-        "triangulated 1 polygon into triangles (1 concave: cut at their ears, but 1 of more than 256 corners fanned "
-        "from their first corner: their triangles may overlap)");
+        "triangulated 1 polygon into triangles (1 of more than 256 corners fanned all the same: their triangles fold "
+        "over and overlap)");
 }
 
 TEST_CASE("a polygon of many sides with repeats is triangulated in linear time") {
