@@ -1008,7 +1008,28 @@ Soup load_obj(const std::string& path, std::string& text) {
 
 // ------------------------------------------------------------------ STL
 
+/// True when `data` is laid out as a binary STL: an 80-byte header, a
+/// triangle count n and n records of 50 bytes.
+bool binary_stl_layout(const std::string& data) {
+  if (data.size() < 84) return false;
+  std::uint32_t n = 0;
+  for (int k = 3; k >= 0; --k) n = (n << 8) | static_cast<unsigned char>(data[80 + k]);
+  return data.size() == 84 + 50 * std::uint64_t(n);
+}
+
 Soup load_stl(const std::string& path, std::string& data) {
+  // ASCII STL keywords in capitals ("SOLID", "FACET NORMAL", ...), as some
+  // CAD exporters write them: CGAL's reader knows them in lower case only, and
+  // takes such a file for binary. Lower case changes nothing else that
+  // counts (the numbers read the same; a solid's name is not kept).
+  {
+    std::size_t i = 0;
+    while (i < data.size() && std::isspace(static_cast<unsigned char>(data[i]))) ++i;
+    std::string first = data.substr(i, 5);
+    for (char& c : first) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (first == "solid" && !binary_stl_layout(data))
+      for (char& c : data) c = char(std::tolower(static_cast<unsigned char>(c)));
+  }
   Soup soup;
   bool ok = false;
   {

@@ -231,6 +231,34 @@ TEST_CASE("round trip keeps doubles that float cannot hold, in every format") {
   }
 }
 
+TEST_CASE("an ASCII STL with its keywords in capitals reads as the lower-case file does") {
+  // Some CAD exporters write "SOLID", "FACET NORMAL", "OUTER LOOP", "VERTEX";
+  // CGAL's reader knew lower case only and took such a file for binary.
+  const std::string dir = fresh_dir("io_stl_case");
+  const Mesh mesh = test::add_noise(test::make_sphere(1.0, 2), 1e-3, 3);
+  save_mesh(dir + "/lower.stl", mesh);
+  const std::string text = test::slurp(dir + "/lower.stl");
+  REQUIRE(text.rfind("solid", 0) == 0);
+  std::string upper = text, capitalised = text;
+  for (char& c : upper) c = char(std::toupper(static_cast<unsigned char>(c)));  // 1.5e-3 -> 1.5E-3 too
+  for (const char* word : {"solid", "facet", "normal", "outer", "loop", "vertex", "endloop", "endfacet", "endsolid"})
+    for (std::size_t at = capitalised.find(word); at != std::string::npos; at = capitalised.find(word, at + 1))
+      capitalised[at] = char(std::toupper(static_cast<unsigned char>(capitalised[at])));  // "Facet", "endFacet" ...
+  write_file(dir + "/upper.stl", upper);
+  write_file(dir + "/capitalised.stl", capitalised);
+  const Mesh expected = load_mesh(dir + "/lower.stl");
+  for (const char* name : {"/upper.stl", "/capitalised.stl"}) {
+    CAPTURE(name);
+    const Mesh back = load_mesh(dir + name);
+    REQUIRE(back.n_vertices() == expected.n_vertices());
+    REQUIRE(back.n_faces() == expected.n_faces());
+    bool same = true;
+    for (auto v : expected.vertices()) same = same && back.point(v) == expected.point(v);
+    for (int f = 0; f < int(expected.n_faces()); ++f) same = same && corners(back, f) == corners(expected, f);
+    CHECK(same);
+  }
+}
+
 TEST_CASE("saved files print 17 significant digits") {
   Mesh mesh;
   auto a = mesh.add_vertex(Mesh::Point(0.1, 1.0 / 3.0, 0.2));
