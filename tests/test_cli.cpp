@@ -79,6 +79,21 @@ TEST_CASE("MSDM on different connectivity exits 1 naming MSDM2 and --project") {
   CHECK(test::run_tool("compare \"" + files().ref + "\" \"" + files().coarse + "\" --metric msdm --project") == 0);
 }
 
+TEST_CASE("MSDM on quads whose triangulation follows a moved corner says why the faces differ") {
+  // Two quads; in TEST the second corner of the first moved inside, so that
+  // quad's fan from its first corner would fold and it is cut at its ears:
+  // the files have the same faces, the meshes do not.
+  const std::string ref = test::temp_path("cli_quads_ref.obj"), moved = test::temp_path("cli_quads_test.obj");
+  const std::string faces = "f 1 2 3 4\nf 2 5 6 3\n";
+  std::ofstream(ref) << "v 0 0 0\nv 2 0 0\nv 2 2 0\nv 0 2 0\nv 4 0 0.5\nv 4 2 0.5\n" << faces;
+  std::ofstream(moved) << "v 0 0 0\nv 1.2 1.5 0\nv 2 2 0\nv 0 2 0\nv 4 0 0.5\nv 4 2 0.5\n" << faces;
+  std::string out, err;
+  CHECK(test::run_tool("compare \"" + ref + "\" \"" + moved + "\" --metric msdm", &out, &err) == 1);
+  CHECK(err.find("different faces; 1 concave polygon was cut at their ears, which follows the positions") !=
+        std::string::npos);
+  CHECK(test::run_tool("compare \"" + ref + "\" \"" + moved + "\" --metric msdm --project") == 0);
+}
+
 TEST_CASE("exit codes: 2 for usage errors, 1 for bad input") {
   std::string err;
   CHECK(test::run_tool("compare", nullptr, &err) == 2);

@@ -59,10 +59,11 @@ const CLI::Validator& non_negative_number() {
 
 void note(const std::string& text) { std::cerr << "msdm: note: " << text << "\n"; }
 
-Mesh load_input(const std::string& path) {
-  LoadReport report;
-  Mesh mesh = load_mesh(path, &report);
-  for (const std::string& line : report.notes()) note(path + ": " + line);
+Mesh load_input(const std::string& path, LoadReport* report) {
+  LoadReport local;
+  LoadReport& r = report ? *report : local;
+  Mesh mesh = load_mesh(path, &r);
+  for (const std::string& line : r.notes()) note(path + ": " + line);
   return mesh;
 }
 

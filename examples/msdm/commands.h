@@ -5,6 +5,7 @@
 
 #include "control/mesh_score.h"
 #include "metric/mesh.h"
+#include "metric/mesh_io.h"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json_fwd.hpp>
@@ -58,8 +59,9 @@ const CLI::Validator& non_negative_number();
 void note(const std::string& text);
 
 /// Loads a mesh and prints, as notes, what loading had to do (triangulated
-/// polygons, split non-manifold vertices, ...).
-Mesh load_input(const std::string& path);
+/// polygons, split non-manifold vertices, ...); `report`, if given, receives
+/// the counts.
+Mesh load_input(const std::string& path, LoadReport* report = nullptr);
 
 /// Sets the thread count of the whole run (<= 0: all cores).
 void set_threads(int threads);

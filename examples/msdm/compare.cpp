@@ -102,8 +102,11 @@ int run_compare(const CompareOptions& o) {
   // written on (MSDM's local values belong to REF's vertices, the others to TEST's).
   const bool map_on_ref = o.metric == "msdm";
   Mesh ref_mesh, test_mesh;
+  std::size_t ear_cut = 0;  // polygons of either file whose triangles depend on the positions
   auto load_view = [&](const std::string& path, Mesh& keep, bool keep_it) {
-    Mesh m = load_input(path);
+    LoadReport report;
+    Mesh m = load_input(path, &report);
+    ear_cut += report.ear_cut_polygons;
     Surface s = Surface::from_mesh(m);
     if (keep_it) keep = std::move(m);
     return s;
@@ -145,7 +148,11 @@ int run_compare(const CompareOptions& o) {
       const std::string counts =
           ref.vertex_count() != test.vertex_count()
               ? std::to_string(ref.vertex_count()) + " and " + std::to_string(test.vertex_count()) + " vertices"
-              : std::to_string(ref.vertex_count()) + " vertices each, different faces";
+              : std::to_string(ref.vertex_count()) + " vertices each, different faces" +
+                    (ear_cut ? "; " + std::to_string(ear_cut) +
+                                   (ear_cut == 1 ? " concave polygon was" : " concave polygons were") +
+                                   " cut at their ears, which follows the positions"
+                             : std::string());
       const std::string why =
           "different connectivity (" + counts + "): MSDM needs the same connectivity; use MSDM2, or --project";
       if (!all) throw Error("MSDM: " + why);
