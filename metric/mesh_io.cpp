@@ -1305,6 +1305,38 @@ class PolygonTriangulator {
   std::vector<std::uint32_t> next_, prev_;
 };
 
+/// Refuses a mesh most of whose faces (zero-area ones aside) are smaller than
+/// 1e-12 of the bounding box's largest side: double precision cannot resolve
+/// them against that scale (the closest-point tie tolerance is 1e-14 of the
+/// diagonal, so every query near them tests them all, and a self-comparison
+/// is no longer 0). Found on a mesh shrunk to a point but for one vertex.
+void refuse_unresolvable_faces(const std::string& path, const Mesh& mesh, double largest_side) {
+  const double limit = 1e-12 * largest_side;
+  std::size_t tiny = 0, sized = 0;
+  double largest_tiny = 0.0;
+  for (auto f : mesh.faces()) {
+    double longest = 0.0;
+    Mesh::Point c[3];
+    int k = 0;
+    for (auto v : mesh.fv_range(f)) c[k++] = mesh.point(v);
+    // The largest coordinate difference (no squares: no underflow at 1e-300).
+    for (int e = 0; e < 3; ++e) longest = std::max(longest, (c[(e + 1) % 3] - c[e]).l8_norm());
+    if (!(longest > 0.0)) continue;  // all corners at one point: a zero-area face, counted apart
+    ++sized;
+    if (longest < limit) {
+      ++tiny;
+      largest_tiny = std::max(largest_tiny, longest);
+    }
+  }
+  if (tiny == 0 || 2 * tiny <= sized) return;
+  std::ostringstream msg;
+  msg.precision(3);
+  msg << tiny << " of its " << sized << " faces are smaller than 1e-12 of the bounding box's largest side (up to "
+      << largest_tiny << " against " << largest_side
+      << "): double precision cannot measure them at that scale (a stray vertex far from the rest?)";
+  fail(path, msg.str());
+}
+
 /// Builds the mesh, freeing the soup's parts as soon as they are used: the
 /// mesh's arrays are reserved at their final size (no growth by doubling
 /// unless faces must be split).
@@ -1390,6 +1422,7 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, LoadReport& report) {
     report.largest_side_of_faces = (hi_faces - lo_faces).maxCoeff();
     report.largest_side = (hi_all - lo_all).maxCoeff();
   }
+  refuse_unresolvable_faces(path, mesh, (hi_all - lo_all).maxCoeff());
   return mesh;
 }
 

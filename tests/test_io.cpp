@@ -577,6 +577,34 @@ TEST_CASE("an isolated vertex is kept in place and counted") {
   CHECK(report.notes()[0].find("; it widens the bounding box's largest side from 1 to 9, and every radius of the metrics with it") != std::string::npos);
 }
 
+TEST_CASE("a mesh most of whose faces are below 1e-12 of its bounding box is refused; a few such faces are kept") {
+  // A sphere shrunk to 1e-20 of its size but for one vertex: the bounding box
+  // is that vertex's, every other face far below what doubles resolve at
+  // that scale (MSDM2 of such a mesh against itself gave 0.58, not 0).
+  const std::string dir = fresh_dir("io_unresolvable");
+  Mesh shrunk = test::make_sphere(1.0, 3);
+  for (auto v : shrunk.vertices())
+    if (v.idx() != 0) shrunk.point(v) *= 1e-20;
+  save_mesh(dir + "/shrunk.off", shrunk);
+  const std::string what = load_error(dir + "/shrunk.off");
+  CHECK(what.find("faces are smaller than 1e-12 of the bounding box's largest side") != std::string::npos);
+  // The same at 1e-300: no square may underflow to a "zero-area" face.
+  for (auto v : shrunk.vertices())
+    if (v.idx() != 0) shrunk.point(v) *= 1e-280;
+  save_mesh(dir + "/shrunk300.off", shrunk);
+  CHECK(load_error(dir + "/shrunk300.off").find("smaller than 1e-12") != std::string::npos);
+  // A sphere with a small cluster of tiny faces (far fewer than half) loads.
+  Mesh some = test::make_sphere(1.0, 3);
+  const std::size_t faces = some.n_faces();
+  for (int k = 0; k < 100; ++k) {
+    const Mesh::Point o(0.1 * k, 2.0, 0.0);
+    some.add_face(some.add_vertex(o), some.add_vertex(o + Mesh::Point(1e-14, 0, 0)),
+                  some.add_vertex(o + Mesh::Point(0, 1e-14, 0)));
+  }
+  save_mesh(dir + "/some.off", some);
+  CHECK(load_mesh(dir + "/some.off").n_faces() == faces + 100);
+}
+
 TEST_CASE("an isolated vertex inside the faces' bounding box does not widen it, and the note says nothing of it") {
   const std::string path = test::temp_path("io_isolated_inside.off");
   write_file(path, "OFF\n5 4 0\n0 0 0\n1 0 0\n0.2 0.2 0.2\n0 1 0\n0 0 1\n3 0 3 1\n3 0 1 4\n3 1 3 4\n3 0 4 3\n");
