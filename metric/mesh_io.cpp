@@ -1545,12 +1545,12 @@ std::vector<std::string> LoadReport::notes() const {
     std::string line = "triangulated " + count(triangulated_polygons, "polygon", "polygons") + " into triangles";
     std::vector<std::string> parts;
     if (ear_cut_polygons)
-      parts.push_back(std::to_string(ear_cut_polygons) +
-                      " concave, whose fan from the first corner would fold, cut at their ears");
+      parts.push_back(std::to_string(ear_cut_polygons) + " concave, whose fan from the first corner would fold, cut at " +
+                      (ear_cut_polygons == 1 ? "its" : "their") + " ears");
     if (folded_fan_polygons)
       parts.push_back(std::to_string(folded_fan_polygons) + " of more than " +
-                      std::to_string(PolygonTriangulator::kMaxEarCorners) +
-                      " corners fanned all the same: their triangles fold over and overlap");
+                      std::to_string(PolygonTriangulator::kMaxEarCorners) + " corners fanned all the same: " +
+                      (folded_fan_polygons == 1 ? "its" : "their") + " triangles fold over and overlap");
     if (!parts.empty()) {
       line += " (" + parts[0];
       for (std::size_t k = 1; k < parts.size(); ++k) line += "; " + parts[k];

@@ -89,7 +89,7 @@ TEST_CASE("MSDM on quads whose triangulation follows a moved corner says why the
   std::ofstream(moved) << "v 0 0 0\nv 1.2 1.5 0\nv 2 2 0\nv 0 2 0\nv 4 0 0.5\nv 4 2 0.5\n" << faces;
   std::string out, err;
   CHECK(test::run_tool("compare \"" + ref + "\" \"" + moved + "\" --metric msdm", &out, &err) == 1);
-  CHECK(err.find("different faces; 1 concave polygon was cut at their ears, which follows the positions") !=
+  CHECK(err.find("different faces; 1 concave polygon was cut at its ears, which follows the positions") !=
         std::string::npos);
   CHECK(test::run_tool("compare \"" + ref + "\" \"" + moved + "\" --metric msdm --project") == 0);
 }

@@ -535,7 +535,7 @@ TEST_CASE("a polygon of more corners than ear clipping takes is fanned even wher
   CHECK(report.folded_fan_polygons == 1);
   REQUIRE(report.notes().size() == 1);
   CHECK(report.notes()[0] ==
-        "triangulated 1 polygon into triangles (1 of more than 256 corners fanned all the same: their triangles fold "
+        "triangulated 1 polygon into triangles (1 of more than 256 corners fanned all the same: its triangles fold "
         "over and overlap)");
 }
 

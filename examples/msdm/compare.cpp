@@ -150,8 +150,9 @@ int run_compare(const CompareOptions& o) {
               ? std::to_string(ref.vertex_count()) + " and " + std::to_string(test.vertex_count()) + " vertices"
               : std::to_string(ref.vertex_count()) + " vertices each, different faces" +
                     (ear_cut ? "; " + std::to_string(ear_cut) +
-                                   (ear_cut == 1 ? " concave polygon was" : " concave polygons were") +
-                                   " cut at their ears, which follows the positions"
+                                   (ear_cut == 1 ? " concave polygon was cut at its ears"
+                                                 : " concave polygons were cut at their ears") +
+                                   ", which follows the positions"
                              : std::string());
       const std::string why =
           "different connectivity (" + counts + "): MSDM needs the same connectivity; use MSDM2, or --project";

@@ -88,9 +88,10 @@ int run_quantize(const QuantizeOptions& o) {
   save_mesh(o.output, written);
   const FaceChanges faces = face_changes(mesh, written);
   if (faces.collapsed || faces.flipped)
-    note(fmt::format("{}: {} of {} faces collapse to zero area and {} fold over (normal turned by more than 90 "
+    note(fmt::format("{}: {} of {} faces {} to zero area and {} {} over (normal turned by more than 90 "
                      "degrees){}",
-                     o.output, faces.collapsed, mesh.n_faces(), faces.flipped,
+                     o.output, faces.collapsed, mesh.n_faces(), faces.collapsed == 1 ? "collapses" : "collapse",
+                     faces.flipped, faces.flipped == 1 ? "folds" : "fold",
                      (o.adaptive ? ad.value : value) == 0.0
                          ? "; the score is 0 all the same: the metrics compare curvature, which nothing changes "
                            "within a flat region"
