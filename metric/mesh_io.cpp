@@ -1044,7 +1044,8 @@ Soup load_stl(const std::string& path, std::string& data) {
 
 // ------------------------------------------------------------------ soup -> mesh
 
-void check_soup(const std::string& path, const Soup& soup) {
+/// Checks the soup; returns the bounding box of all its points.
+BoundingBox check_soup(const std::string& path, const Soup& soup) {
   if (soup.points.empty()) fail(path, "has no vertices");
   if (soup.polygons.empty()) fail(path, "has no faces");
   if (soup.points.size() > static_cast<std::size_t>(std::numeric_limits<int>::max() / 4))
@@ -1073,6 +1074,7 @@ void check_soup(const std::string& path, const Soup& soup) {
                        std::to_string(soup.points.size()) + " vertices");
       }
   }
+  return box.box;
 }
 
 /// The checked soup made flat; frees the nested polygons as it goes.
@@ -1305,42 +1307,47 @@ class PolygonTriangulator {
   std::vector<std::uint32_t> next_, prev_;
 };
 
-/// Refuses a mesh most of whose faces (zero-area ones aside) are smaller than
-/// 1e-12 of the bounding box's largest side: double precision cannot resolve
-/// them against that scale (the closest-point tie tolerance is 1e-14 of the
-/// diagonal, so every query near them tests them all, and a self-comparison
-/// is no longer 0). Found on a mesh shrunk to a point but for one vertex.
-void refuse_unresolvable_faces(const std::string& path, const Mesh& mesh, double largest_side) {
-  const double limit = 1e-12 * largest_side;
-  std::size_t tiny = 0, sized = 0;
-  double largest_tiny = 0.0;
-  for (auto f : mesh.faces()) {
-    double longest = 0.0;
-    Mesh::Point c[3];
-    int k = 0;
-    for (auto v : mesh.fv_range(f)) c[k++] = mesh.point(v);
+/// Counts the triangles smaller than 1e-12 of the bounding box's largest side
+/// (zero-area ones aside), and refuses a mesh most of whose triangles are:
+/// double precision cannot resolve them against that scale (the closest-point
+/// tie tolerance is 1e-14 of the diagonal, so every query near them tests
+/// them all, and a self-comparison is no longer 0). Found on a mesh shrunk to
+/// a point but for one vertex.
+class UnresolvableFaces {
+ public:
+  explicit UnresolvableFaces(double largest_side) : largest_side_(largest_side), limit_(1e-12 * largest_side) {}
+
+  void add(const Mesh::Point& a, const Mesh::Point& b, const Mesh::Point& c) {
     // The largest coordinate difference (no squares: no underflow at 1e-300).
-    for (int e = 0; e < 3; ++e) longest = std::max(longest, (c[(e + 1) % 3] - c[e]).l8_norm());
-    if (!(longest > 0.0)) continue;  // all corners at one point: a zero-area face, counted apart
-    ++sized;
-    if (longest < limit) {
-      ++tiny;
-      largest_tiny = std::max(largest_tiny, longest);
+    const double longest = std::max({(b - a).l8_norm(), (c - b).l8_norm(), (a - c).l8_norm()});
+    if (!(longest > 0.0)) return;  // all corners at one point: a zero-area face, counted apart
+    ++sized_;
+    if (longest < limit_) {
+      ++tiny_;
+      largest_tiny_ = std::max(largest_tiny_, longest);
     }
   }
-  if (tiny == 0 || 2 * tiny <= sized) return;
-  std::ostringstream msg;
-  msg.precision(3);
-  msg << tiny << " of its " << sized << " faces are smaller than 1e-12 of the bounding box's largest side (up to "
-      << largest_tiny << " against " << largest_side
-      << "): double precision cannot measure them at that scale (a stray vertex far from the rest?)";
-  fail(path, msg.str());
-}
+
+  void check(const std::string& path) const {
+    if (tiny_ == 0 || 2 * tiny_ <= sized_) return;
+    std::ostringstream msg;
+    msg.precision(3);
+    msg << tiny_ << " of its " << sized_ << " faces are smaller than 1e-12 of the bounding box's largest side (up to "
+        << largest_tiny_ << " against " << largest_side_
+        << "): double precision cannot measure them at that scale (a stray vertex far from the rest?)";
+    fail(path, msg.str());
+  }
+
+ private:
+  double largest_side_, limit_;
+  std::size_t tiny_ = 0, sized_ = 0;
+  double largest_tiny_ = 0.0;
+};
 
 /// Builds the mesh, freeing the soup's parts as soon as they are used: the
 /// mesh's arrays are reserved at their final size (no growth by doubling
 /// unless faces must be split).
-Mesh build_mesh(const std::string& path, FlatSoup soup, LoadReport& report) {
+Mesh build_mesh(const std::string& path, FlatSoup soup, const BoundingBox& box, LoadReport& report) {
   const std::size_t file_vertices = soup.points.size();
   report.file_vertices = file_vertices;
   report.file_faces = soup.polygon_count();
@@ -1356,13 +1363,16 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, LoadReport& report) {
 
   MutedOpenMeshErrors muted;
   PolygonTriangulator triangulate;
+  UnresolvableFaces small(box.maxdim());
   std::vector<Vec3> outline;
-  std::vector<std::array<std::uint32_t, 3>> pieces{{0, 1, 2}};
+  const std::vector<std::array<std::uint32_t, 3>> triangle{{0, 1, 2}};
+  std::vector<std::array<std::uint32_t, 3>> polygon_pieces;
   for_each_polygon(soup, [&](const std::vector<std::uint32_t>& corners) {
     if (corners.size() < 3) {
       ++report.dropped_faces;
       return;
     }
+    const std::vector<std::array<std::uint32_t, 3>>* pieces = &triangle;
     if (corners.size() > 3) {
       ++report.triangulated_polygons;
       outline.clear();
@@ -1370,18 +1380,18 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, LoadReport& report) {
         const Mesh::Point& q = mesh.point(Mesh::VertexHandle(static_cast<int>(c)));
         outline.emplace_back(q[0], q[1], q[2]);
       }
-      const auto kind = triangulate(outline, pieces);
+      const auto kind = triangulate(outline, polygon_pieces);
       report.ear_cut_polygons += kind == PolygonTriangulator::Kind::ears;
       report.folded_fan_polygons += kind == PolygonTriangulator::Kind::folded_fan;
-    } else {
-      pieces.assign(1, {0, 1, 2});
+      pieces = &polygon_pieces;
     }
-    for (const auto& piece : pieces) {
+    for (const auto& piece : *pieces) {
       Mesh::VertexHandle v[3] = {Mesh::VertexHandle(static_cast<int>(corners[piece[0]])),
                                  Mesh::VertexHandle(static_cast<int>(corners[piece[1]])),
                                  Mesh::VertexHandle(static_cast<int>(corners[piece[2]]))};
       const Mesh::Point a = mesh.point(v[0]), b = mesh.point(v[1]), c = mesh.point(v[2]);
       if (OpenMesh::cross(b - a, c - a).sqrnorm() == 0.0) ++report.degenerate_triangles;
+      small.add(a, b, c);
       if (mesh.add_face(v[0], v[1], v[2]).is_valid()) continue;
       // Non-manifold vertex or edge, or inconsistent orientation: as
       // OpenMesh's importer does, put the face on fresh copies of its
@@ -1401,28 +1411,23 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, LoadReport& report) {
   release(soup.sizes);
   if (mesh.n_faces() == 0)
     fail(path, "has no face left: all " + std::to_string(report.file_faces) + " faces repeat a vertex index");
+  small.check(path);
   // Every radius of the metrics is a fraction of the bounding box's largest
   // side, isolated vertices included (SPEC): say so when they widen it.
-  Vec3 lo_all = Vec3::Constant(std::numeric_limits<double>::infinity()), hi_all = -lo_all;
-  Vec3 lo_faces = lo_all, hi_faces = hi_all;
+  BoxBuilder faces_box;
   for (std::size_t i = 0; i < file_vertices; ++i) {
     const Mesh::VertexHandle vh(static_cast<int>(i));
-    const Mesh::Point& q = mesh.point(vh);
-    const Vec3 p(q[0], q[1], q[2]);
-    lo_all = lo_all.cwiseMin(p);
-    hi_all = hi_all.cwiseMax(p);
     if (mesh.is_isolated(vh)) {
       ++report.isolated_vertices;
     } else {
-      lo_faces = lo_faces.cwiseMin(p);
-      hi_faces = hi_faces.cwiseMax(p);
+      const Mesh::Point& q = mesh.point(vh);
+      faces_box.add(Vec3(q[0], q[1], q[2]));
     }
   }
   if (report.isolated_vertices) {
-    report.largest_side_of_faces = (hi_faces - lo_faces).maxCoeff();
-    report.largest_side = (hi_all - lo_all).maxCoeff();
+    report.largest_side_of_faces = faces_box.box.maxdim();
+    report.largest_side = box.maxdim();
   }
-  refuse_unresolvable_faces(path, mesh, (hi_all - lo_all).maxCoeff());
   return mesh;
 }
 
@@ -1570,8 +1575,8 @@ std::vector<std::string> LoadReport::notes() const {
     if (largest_side > 1.01 * largest_side_of_faces) {
       std::ostringstream widen;
       widen.precision(3);
-      widen << (isolated_vertices == 1 ? "; it widens" : "; they widen") << " the bounding box's largest side from " << largest_side_of_faces << " to "
-            << largest_side << ", and every radius of the metrics with it";
+      widen << (isolated_vertices == 1 ? "; it widens" : "; they widen") << " the bounding box's largest side from "
+            << largest_side_of_faces << " to " << largest_side << ", and every radius of the metrics with it";
       line += widen.str();
     }
     lines.push_back(line);
@@ -1602,9 +1607,9 @@ Mesh load_mesh(const std::string& path, LoadReport* report) {
       soup = load_stl(path, data);
       break;
   }
-  check_soup(path, soup);
+  const BoundingBox box = check_soup(path, soup);
   LoadReport local;
-  Mesh mesh = build_mesh(path, flatten(path, std::move(soup)), local);
+  Mesh mesh = build_mesh(path, flatten(path, std::move(soup)), box, local);
   if (report) *report = local;
   return mesh;
 }
