@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <sstream>
 
 namespace msdm {
 
@@ -52,12 +53,25 @@ double predict(const Model& m, std::size_t i, const std::vector<double>& x,
 
 }  // namespace
 
+void check_scores(const ScoreFile& scores, const CalibrateOptions& o) {
+  if (o.fit_weights && o.metric != "msdm") throw Error("--fit weights fits MSDM's weights: it needs --metric msdm");
+  if (!(o.scale > 0) || !std::isfinite(o.scale)) throw Error("the score scale must be a positive number");
+  for (const ScoreRow& r : scores.rows)
+    if (!(r.mos >= 0 && r.mos <= o.scale))
+    {
+      std::ostringstream msg;  // shortest-looking numbers (%g)
+      msg << scores.path << ':' << r.line << ": score " << r.mos << " is outside [0, " << o.scale
+          << "]; give the score scale with --scale";
+      throw Error(msg.str());
+    }
+  check_fit_size(scores.rows.size(), o.fit_weights);
+}
+
 CalibrationResult calibrate(const ScoreFile& scores, const std::vector<PairFeatures>& features,
                             const CalibrateOptions& o) {
   const std::size_t n = scores.rows.size();
   if (features.size() != n) throw Error("calibrate: one feature set per score row is needed");
-  if (o.fit_weights && o.metric != "msdm") throw Error("--fit weights fits MSDM's weights: it needs --metric msdm");
-  if (!(o.scale > 0) || !std::isfinite(o.scale)) throw Error("the score scale must be a positive number");
+  check_scores(scores, o);
   std::vector<double> x(n), y(n), mos(n);
   std::vector<std::array<double, 3>> moments(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -69,9 +83,6 @@ CalibrationResult calibrate(const ScoreFile& scores, const std::vector<PairFeatu
     }
     moments[i] = {features[i].moment_L, features[i].moment_C, features[i].moment_S};
     mos[i] = r.mos;
-    if (r.mos < 0 || r.mos > o.scale)
-      throw Error(scores.path + ":" + std::to_string(r.line) + ": score " + std::to_string(r.mos) +
-                  " is outside [0, " + std::to_string(o.scale) + "]; give the score scale with --scale");
     y[i] = r.mos / o.scale;
   }
   std::vector<std::size_t> all(n);

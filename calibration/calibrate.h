@@ -37,6 +37,11 @@ struct CalibrationResult {
 /// correlations and RMSE.
 FitStatistics evaluate(const std::vector<double>& predicted, const std::vector<double>& observed);
 
+/// The checks of calibrate() that need no features: the options, every
+/// score within [0, scale] (naming its line) and enough rows for the fit.
+/// Callers run it before the mesh work (calibrate() runs it too).
+void check_scores(const ScoreFile& scores, const CalibrateOptions& options);
+
 /// Calibrates `options.metric` on `features` (one per row of `scores`).
 /// Throws msdm::Error when the options do not fit the data (weights for a
 /// metric other than msdm, a score above the scale, more folds than groups,

@@ -94,9 +94,14 @@ std::pair<double, double> probit_start(const std::vector<double>& x, const std::
   return {mz - b * mx, b};
 }
 
+void check_fit_size(std::size_t pairs, bool weights) {
+  if (!weights && pairs < 2) throw Error("curve fit needs at least 2 pairs");
+  if (weights && pairs < 4) throw Error("weights fit needs at least 4 pairs (a, b and two free weights)");
+}
+
 CurveFit fit_curve(const std::vector<double>& x, const std::vector<double>& y, const FitOptions& o) {
   if (x.size() != y.size()) throw Error("curve fit: metric values and scores differ in number");
-  if (x.size() < 2) throw Error("curve fit needs at least 2 pairs");
+  check_fit_size(x.size(), false);
   if (*std::max_element(x.begin(), x.end()) == *std::min_element(x.begin(), x.end()))
     throw Error("curve fit: the metric has the same value on every pair");
   delete make_loss(o);  // validate the name before solving
@@ -122,7 +127,7 @@ CurveFit fit_curve(const std::vector<double>& x, const std::vector<double>& y, c
 WeightsFit fit_weights(const std::vector<std::array<double, 3>>& moments, const std::vector<double>& y,
                        const FitOptions& o) {
   if (moments.size() != y.size()) throw Error("weights fit: moments and scores differ in number");
-  if (moments.size() < 4) throw Error("weights fit needs at least 4 pairs (a, b and two free weights)");
+  check_fit_size(moments.size(), true);
   for (const auto& m : moments)
     for (double v : m)
       if (!(v >= 0) || !std::isfinite(v)) throw Error("weights fit: a pooled moment is negative or not finite");

@@ -34,6 +34,10 @@ struct WeightsFit {
   bool converged = false;
 };
 
+/// Throws msdm::Error when `pairs` are too few for the fit: 2 for the curve
+/// (a, b), 4 with MSDM's weights (a, b and two free weights).
+void check_fit_size(std::size_t pairs, bool weights);
+
 /// Fits a, b of score = 1 - Phi(a + b x) (eq. 17) to `y` (scores divided by
 /// their scale S). Levenberg-Marquardt from the seed's a = 1.5521,
 /// b = -4.2613 and from the probit regression of y on x; the lower cost wins.

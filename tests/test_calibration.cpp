@@ -553,10 +553,21 @@ TEST_CASE("msdm calibrate: JSON contract, cached features, calibration file and 
   write_file(c.dir + "/bad.csv", "reference,test,mos\nmodel0.off,model0_noise_all_0.0010.off,0.2\nmodel0.off,x.off,oops\n");
   CHECK(test::run_tool("calibrate \"" + c.dir + "/bad.csv\"", &so, &se) == 1);
   CHECK(se.find("bad.csv:3: mos 'oops'") != std::string::npos);
-  write_file(c.dir + "/missing.csv", "reference,test,mos\nmodel0.off,nothere.off,0.2\n");
+  write_file(c.dir + "/missing.csv", "reference,test,mos\nmodel0.off,nothere.off,0.2\nmodel0.off,nothere.off,0.3\n");
   CHECK(test::run_tool("calibrate \"" + c.dir + "/missing.csv\"", &so, &se) == 1);
   CHECK(se.find("missing.csv:2:") != std::string::npos);
   CHECK(test::run_tool("calibrate \"" + scores + "\" --out \"" + scores + "\"", &so, &se) == 1);
+  // Scores out of range and too few rows are refused before any mesh is
+  // read: the rows name meshes that do not exist, and the message is the
+  // score's, not the mesh's.
+  write_file(c.dir + "/scale.csv", "reference,test,mos\nmodel0.off,nothere.off,0.5\nmodel0.off,nothere2.off,7.5\n");
+  CHECK(test::run_tool("calibrate \"" + c.dir + "/scale.csv\"", &so, &se) == 1);
+  CHECK(se.find("scale.csv:3: score 7.5 is outside [0, 1]; give the score scale with --scale") != std::string::npos);
+  CHECK(test::run_tool("calibrate \"" + c.dir + "/scale.csv\" --scale 10 --fit weights", &so, &se) == 1);
+  CHECK(se.find("weights fit needs at least 4 pairs") != std::string::npos);
+  CHECK(test::run_tool("calibrate \"" + c.dir + "/scale.csv\" --scale 10", &so, &se) == 1);
+  CHECK(se.find("scale.csv:2: ") != std::string::npos);
+  CHECK(se.find("nothere.off: cannot open") != std::string::npos);
   // Two outputs naming one file, and an output over the folder's feature cache.
   const std::string dotted_out = c.dir + "/./cal_same.json";
   CHECK(test::run_tool("calibrate \"" + scores + "\" --out \"" + c.dir + "/cal_same.json\" --plot \"" + dotted_out + "\"",

@@ -65,7 +65,16 @@ int run_calibrate(const CalibrateCli& o) {
   for (const ScoreRow& r : scores.rows)
     for (const std::string* p : {&o.out, &o.plot})
       if (!p->empty()) ensure_not_input(*p, {r.reference_path, r.test_path});
-  if (o.folds > 0) {  // before the features are computed: fail fast
+  CalibrateOptions co;
+  co.metric = o.metric;
+  co.fit_weights = o.fit == "weights";
+  co.scale = o.scale;
+  co.folds = o.folds;
+  co.fit.loss = o.loss;
+  co.fit.loss_scale = o.loss_scale;
+  co.bootstrap = o.bootstrap;
+  check_scores(scores, co);  // before the features are computed: fail fast
+  if (o.folds > 0) {
     std::vector<std::string> groups;
     for (const ScoreRow& r : scores.rows) groups.push_back(r.group);
     group_folds(groups, o.folds);
@@ -90,14 +99,6 @@ int run_calibrate(const CalibrateCli& o) {
   std::size_t computed = 0;
   const std::vector<PairFeatures> features = compute_features(scores, cache, o.threads, progress, &computed);
 
-  CalibrateOptions co;
-  co.metric = o.metric;
-  co.fit_weights = o.fit == "weights";
-  co.scale = o.scale;
-  co.folds = o.folds;
-  co.fit.loss = o.loss;
-  co.fit.loss_scale = o.loss_scale;
-  co.bootstrap = o.bootstrap;
   const CalibrationResult res = calibrate(scores, features, co);
   const Calibration& c = res.calibration;
   const std::string x_label = c.has_weights ? "MSDM with the fitted weights" : o.metric;
@@ -143,7 +144,8 @@ int run_calibrate(const CalibrateCli& o) {
     std::cout << j.dump() << "\n";
     return 0;
   }
-  std::cout << fmt::format("scores           {}  ({} pairs, {} groups)\n", o.scores, c.pairs.size(), c.groups.size());
+  std::cout << fmt::format("scores           {}  ({} pairs, {} group{})\n", o.scores, c.pairs.size(), c.groups.size(),
+                           c.groups.size() == 1 ? "" : "s");
   std::cout << fmt::format("features         {} computed, {} from the cache{}\n", computed,
                            scores.rows.size() - computed, cache.empty() ? "" : " " + cache);
   std::cout << fmt::format("model            mos / {} = 1 - Phi(a + b x),  x = {}\n", c.scale, x_label);
