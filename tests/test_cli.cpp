@@ -1,5 +1,6 @@
 // The `msdm compare` command-line contract (issue: command-line contract).
 #include "metric/mesh_io.h"
+#include "metric/surface.h"
 #include "support.h"
 
 #include <doctest/doctest.h>
@@ -212,4 +213,50 @@ TEST_CASE("--map and --local write per-vertex values; inputs are never overwritt
                        nullptr, &err) == 2);
   CHECK(err.find("--map and --local name the same file") != std::string::npos);
   CHECK(!std::filesystem::exists(one));
+}
+
+TEST_CASE("a test mesh out of the reference's frame or units gets a note; aligned pairs do not") {
+  // The library's rule on boxes: apart, or largest sides more than 10 times apart.
+  BoundingBox r{Vec3(0, 0, 0), Vec3(2, 1, 1)};
+  CHECK(frame_mismatch(r, r).empty());
+  CHECK(frame_mismatch(r, BoundingBox{Vec3(0.5, 0.2, 0.2), Vec3(1, 0.5, 0.5)}).empty());  // inside, 4 times smaller
+  CHECK(frame_mismatch(r, BoundingBox{Vec3(2, 0, 0), Vec3(3, 1, 1)}).empty());            // touching
+  CHECK(frame_mismatch(r, BoundingBox{Vec3(-1, -1, -1), Vec3(19, 1, 1)}).empty());        // 10 times: not more
+  const std::string apart = frame_mismatch(r, BoundingBox{Vec3(2 + 1e-3, 0, 0), Vec3(3, 1, 1)});
+  CHECK(apart.find("does not overlap") != std::string::npos);
+  CHECK(frame_mismatch(r, BoundingBox{Vec3(0, 0, 0), Vec3(0.1, 0.1, 0.1)}).find("20 times smaller") !=
+        std::string::npos);
+  CHECK(frame_mismatch(r, BoundingBox{Vec3(-20, 0, 0), Vec3(20.1, 1, 1)}).find("times larger") != std::string::npos);
+
+  // From the command line: the noisy sphere shifted by 5 radii, and scaled
+  // by 1000 (millimetres against metres); exit 0 with the note on stderr.
+  auto transformed = [](double scale, double shift) {
+    Mesh m = test::add_noise(test::make_sphere(1.0, 3), 0.01, 5);
+    for (auto v : m.vertices()) m.set_point(v, m.point(v) * scale + Mesh::Point(shift, 0, 0));
+    return m;
+  };
+  const std::string shifted = test::temp_path("cli_shifted.off"), scaled = test::temp_path("cli_mm.off");
+  save_mesh(shifted, transformed(1.0, 5.0));
+  save_mesh(scaled, transformed(1000.0, 0.0));
+  std::string out, err;
+  REQUIRE(test::run_tool("compare \"" + files().ref + "\" \"" + shifted + "\"", &out, &err) == 0);
+  {
+    // The figure printed: the gap along x (the boxes overlap in y and z)
+    // over the reference's diagonal.
+    const BoundingBox rb = bounding_box(load_mesh(files().ref)), tb = bounding_box(load_mesh(shifted));
+    const std::string key = "does not overlap the reference's (they are ";
+    const auto at = err.find(key);
+    REQUIRE(at != std::string::npos);
+    const double printed = std::stod(err.substr(at + key.size()));
+    CHECK(printed == doctest::Approx((tb.min.x() - rb.max.x()) / rb.diagonal()).epsilon(2e-3));
+    CHECK(printed > 0.8);
+  }
+  CHECK(err.find("one frame and one unit") != std::string::npos);
+  REQUIRE(test::run_tool("compare \"" + files().ref + "\" \"" + scaled + "\" --json", &out, &err) == 0);
+  CHECK(err.find("(1e+03 times larger)") != std::string::npos);
+  CHECK(json::parse(out)["value"].get<double>() >= 0.0);
+  REQUIRE(test::run_tool("compare \"" + files().ref + "\" \"" + files().same + "\"", &out, &err) == 0);
+  CHECK(err.find("frame") == std::string::npos);
+  REQUIRE(test::run_tool("compare \"" + files().ref + "\" \"" + files().coarse + "\"", &out, &err) == 0);
+  CHECK(err.find("frame") == std::string::npos);
 }
