@@ -238,10 +238,12 @@ int run_compare(const CompareOptions& o) {
     j["peak_rss_bytes"] = peak_rss_bytes();
     std::cout << j.dump() << "\n";
   } else {
-    std::cout << fmt::format("reference        {}  ({} vertices, {} faces)\n", o.reference, ref.vertex_count(),
-                             ref.face_count());
-    std::cout << fmt::format("test             {}  ({} vertices, {} faces)\n", o.test, test.vertex_count(),
-                             test.face_count());
+    auto sizes = [](const Surface& s) {
+      return fmt::format("{} vert{}, {} face{}", s.vertex_count(), s.vertex_count() == 1 ? "ex" : "ices", s.face_count(),
+                         s.face_count() == 1 ? "" : "s");
+    };
+    std::cout << fmt::format("reference        {}  ({})\n", o.reference, sizes(ref));
+    std::cout << fmt::format("test             {}  ({})\n", o.test, sizes(test));
     for (const auto& l : lines) std::cout << l << "\n";
     for (const auto& [name, why] : skipped.items()) std::cout << fmt::format("{:<16} skipped: {}\n", name, std::string(why));
     std::cout << fmt::format("time             {:.3f} s\n", seconds);
