@@ -255,13 +255,19 @@ namespace {
 /// holes: the face order decides SPEC's projection ties, and the engine ranked
 /// the collapses with this order), as loading the written file builds it
 /// (same halfedge order, hence the same score to the last bit as `msdm
-/// compare` on the file).
-Mesh rebuilt(const Mesh& mesh) {
+/// compare` on the file). With `by_faces`, the vertices are numbered in the
+/// order they first appear in the faces, isolated ones last (an STL file's
+/// order on reading).
+Mesh rebuilt(const Mesh& mesh, bool by_faces) {
   Mesh out;
   out.reserve(mesh.n_vertices(), mesh.n_edges(), mesh.n_faces());
   std::vector<Mesh::VertexHandle> index(mesh.n_vertices());
+  if (by_faces)
+    for (auto f : mesh.faces())
+      for (auto v : mesh.fv_range(f))
+        if (!mesh.status(f).deleted() && !index[v.idx()].is_valid()) index[v.idx()] = out.add_vertex(mesh.point(v));
   for (auto v : mesh.vertices())
-    if (!mesh.status(v).deleted()) index[v.idx()] = out.add_vertex(mesh.point(v));
+    if (!mesh.status(v).deleted() && !index[v.idx()].is_valid()) index[v.idx()] = out.add_vertex(mesh.point(v));
   std::vector<Mesh::VertexHandle> face;
   for (auto f : mesh.faces()) {
     if (mesh.status(f).deleted()) continue;
@@ -322,7 +328,7 @@ SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions
       Simplifier s(reference, mesh, attempt, cap);
       res = s.run();
     }
-    mesh = rebuilt(mesh);
+    mesh = rebuilt(mesh, options.number_by_faces);
     res.value = measure(mesh);
     res.runs = run;
     if (!(budget > 0.0) || res.value <= budget || run == 4) break;

@@ -52,6 +52,11 @@ struct SimplifyOptions {
   /// (Hausdorff distance) for a somewhat higher score. Needs target_vertices
   /// and the perceptual order.
   double geometry_cap = 0.0;
+  /// Number the result's vertices in the order they first appear in its
+  /// faces (isolated ones last), as an STL file of it reads back, instead of
+  /// keeping the input's order: the re-measured value is then that of the
+  /// written STL, to the last bit.
+  bool number_by_faces = false;
   /// Called now and then with (vertices left, current score).
   std::function<void(std::size_t, double)> progress;
 };

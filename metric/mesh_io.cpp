@@ -1614,8 +1614,53 @@ Mesh load_mesh(const std::string& path, LoadReport* report) {
   return mesh;
 }
 
+bool is_stl_path(const std::string& path) { return known_format(path) == Format::stl; }
+
+StlReadBack stl_read_back(const Mesh& mesh) {
+  StlReadBack r;
+  std::size_t nv = 0;
+  const std::vector<int> index = output_indices(mesh, nv);
+  std::vector<int> first(mesh.n_vertices(), -1);  // number on reading: order of first appearance
+  int next = 0;
+  for (auto f : mesh.faces())
+    for (int c : corners_of(mesh, f))
+      if (first[c] < 0) {
+        r.renumbered |= index[c] != next;
+        first[c] = next++;
+      }
+  std::vector<Vec3> points;
+  for (auto v : mesh.vertices()) {
+    if (first[v.idx()] < 0) {
+      ++r.isolated;
+      continue;
+    }
+    const auto& p = mesh.point(v);
+    points.emplace_back(p[0], p[1], p[2]);
+  }
+  std::sort(points.begin(), points.end(), [](const Vec3& a, const Vec3& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  });
+  for (std::size_t i = 1; i < points.size(); ++i) r.merged += points[i] == points[i - 1];
+  return r;
+}
+
+std::string StlReadBack::losses() const {
+  std::string why;
+  if (isolated)
+    why = std::to_string(isolated) + (isolated == 1 ? " isolated vertex would be lost" : " isolated vertices would be lost");
+  if (merged)
+    why += (why.empty() ? "" : ", and ") + std::to_string(merged) +
+           (merged == 1 ? " vertex at the position of another would merge with it"
+                        : " vertices at the position of another would merge with it");
+  return why;
+}
+
 void save_mesh(const std::string& path, const Mesh& mesh) {
   const Format format = known_format(path);
+  if (format == Format::stl)
+    if (const std::string why = stl_read_back(mesh).losses(); !why.empty())
+      fail(path, "STL keeps no vertex list, so this mesh would not read back as it is: " + why +
+                     "; write .off, .ply or .obj");
   std::size_t nv = 0;
   const std::vector<int> index = output_indices(mesh, nv);
   const std::size_t nf = live_faces(mesh);

@@ -47,7 +47,27 @@ Mesh load_mesh(const std::string& path, LoadReport* report = nullptr);
 /// coordinates printed to 17 significant digits, so that load_mesh reads back
 /// the same doubles. Written to a temporary name in the same folder and
 /// renamed, so the file appears whole or not at all.
+/// STL stores each facet's corners and no vertex list: on reading, corners at
+/// one position become one vertex, numbered in order of first appearance in
+/// the facets, and vertices without a face are gone. save_mesh refuses an STL
+/// file that would read back as another mesh (StlReadBack::losses, an
+/// msdm::Error naming the file); a mere renumbering is written.
 void save_mesh(const std::string& path, const Mesh& mesh);
+
+/// True when save_mesh would write `path` as STL (by its extension).
+bool is_stl_path(const std::string& path);
+
+/// What reading `mesh` back from an STL file would change.
+struct StlReadBack {
+  std::size_t isolated = 0;  ///< vertices without a face: lost
+  std::size_t merged = 0;    ///< vertices at the position of an earlier one: merged with it
+  bool renumbered = false;   ///< vertices not in order of first appearance in the faces
+  /// The losses as a clause ("3 isolated vertices would be lost"), or an
+  /// empty string when the mesh reads back the same but for its numbering.
+  std::string losses() const;
+};
+StlReadBack stl_read_back(const Mesh& mesh);
+std::string stl_problem(const Mesh& mesh);
 
 /// The documented colour scale of the per-vertex maps: value v in [lo, hi]
 /// goes to t = (v - lo) / (hi - lo) clamped to [0, 1], then blue (t = 0)

@@ -1140,6 +1140,70 @@ TEST_CASE("writes are atomic: no temporary file is left, failures leave nothing"
   CHECK(listing(dir).size() == 5);
 }
 
+TEST_CASE("STL output: a mesh that would read back as another is refused, a renumbering is written and read back") {
+  const std::string dir = fresh_dir("io_stl_back");
+  // Two triangles of a square, with coordinates that float cannot hold.
+  auto square = [](std::vector<std::array<int, 3>> faces, int extra) {
+    Mesh m;
+    const double c[5][2] = {{0.1, 0.2}, {1.3, 0.2}, {1.3, 1.7}, {0.1, 1.7}, {5.0, 5.0}};
+    for (int i = 0; i < 4 + extra; ++i) m.add_vertex(Mesh::Point(c[i][0], c[i][1], 0.3));
+    for (const auto& f : faces)
+      m.add_face(Mesh::VertexHandle(f[0]), Mesh::VertexHandle(f[1]), Mesh::VertexHandle(f[2]));
+    return m;
+  };
+  // In face order: nothing changes, and the file reads back as the mesh, bit for bit.
+  const Mesh plain = square({{0, 1, 2}, {0, 2, 3}}, 0);
+  StlReadBack b = stl_read_back(plain);
+  CHECK(b.isolated == 0);
+  CHECK(b.merged == 0);
+  CHECK(!b.renumbered);
+  CHECK(b.losses().empty());
+  save_mesh(dir + "/plain.stl", plain);
+  const Mesh back = load_mesh(dir + "/plain.stl");
+  REQUIRE(back.n_vertices() == 4);
+  for (auto v : plain.vertices()) CHECK(back.point(v) == plain.point(v));
+  CHECK(back.n_faces() == 2);
+
+  // Renumbered (vertex 2 comes first in the faces): written; it reads back in
+  // the order of first appearance, the same triangles.
+  const Mesh turned = square({{2, 3, 0}, {2, 0, 1}}, 0);
+  b = stl_read_back(turned);
+  CHECK(b.renumbered);
+  CHECK(b.losses().empty());
+  save_mesh(dir + "/turned.stl", turned);
+  const Mesh tb = load_mesh(dir + "/turned.stl");
+  REQUIRE(tb.n_vertices() == 4);
+  const int order[4] = {2, 3, 0, 1};
+  for (int i = 0; i < 4; ++i) CHECK(tb.point(Mesh::VertexHandle(i)) == turned.point(Mesh::VertexHandle(order[i])));
+
+  // An isolated vertex would be lost; a vertex at another's position would
+  // merge: refused with the file's name, nothing written.
+  const Mesh lone = square({{0, 1, 2}, {0, 2, 3}}, 1);
+  CHECK(stl_read_back(lone).isolated == 1);
+  CHECK(stl_read_back(lone).losses() == "1 isolated vertex would be lost");
+  Mesh twin = plain;
+  twin.set_point(Mesh::VertexHandle(3), twin.point(Mesh::VertexHandle(1)));
+  CHECK(stl_read_back(twin).merged == 1);
+  Mesh both = lone;
+  both.set_point(Mesh::VertexHandle(3), both.point(Mesh::VertexHandle(1)));
+  CHECK(stl_read_back(both).losses() ==
+        "1 isolated vertex would be lost, and 1 vertex at the position of another would merge with it");
+  for (const Mesh* m : std::vector<const Mesh*>{&lone, &twin}) {
+    try {
+      save_mesh(dir + "/lossy.stl", *m);
+      FAIL_CHECK("no error");
+    } catch (const Error& e) {
+      const std::string what = e.what();
+      CHECK(what.find(dir + "/lossy.stl: STL keeps no vertex list") != std::string::npos);
+      CHECK(what.find("write .off, .ply or .obj") != std::string::npos);
+    }
+  }
+  CHECK(listing(dir) == std::set<std::string>{"plain.stl", "turned.stl"});
+  // The other formats keep both.
+  save_mesh(dir + "/lone.off", lone);
+  CHECK(load_mesh(dir + "/lone.off").n_vertices() == 5);
+}
+
 TEST_CASE("ensure_not_input refuses to write over an input") {
   const std::string dir = fresh_dir("io_not_input");
   const std::string input = dir + "/in.off";

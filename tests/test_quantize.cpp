@@ -227,6 +227,34 @@ TEST_CASE("msdm quantize: faces flattened or folded by the bits are reported, wi
   CHECK(e.find("faces collapse") == std::string::npos);
 }
 
+TEST_CASE("msdm quantize to STL: vertices that the bits merge are refused, nothing written; a renumbering is noted") {
+  const std::string dir = test::temp_path("quant_stl");
+  std::filesystem::create_directories(dir);
+  const std::string in = dir + "/sphere.off", out = dir + "/q.stl";
+  save_mesh(in, test::add_noise(test::make_sphere(1.0, 3), 0.01, 3));
+  std::string o, e;
+  // 2 bits put many vertices at one position, which STL would merge.
+  std::filesystem::remove(out);
+  CHECK(test::run_tool("quantize " + q(in) + " " + q(out) + " --bits 2 --json", &o, &e) == 1);
+  CHECK(e.find("STL keeps no vertex list, so this mesh would not read back as it is") != std::string::npos);
+  CHECK(e.find("would merge with it") != std::string::npos);
+  CHECK(!std::filesystem::exists(out));
+  // At 20 bits nothing merges: written, and the note says whether the STL
+  // renumbers the vertices (it does exactly when the input is not in face order).
+  REQUIRE(test::run_tool("quantize " + q(in) + " " + q(out) + " --bits 20 --json", &o, &e) == 0);
+  const bool renumbered = stl_read_back(load_mesh(in)).renumbered;
+  CHECK((e.find("STL numbers the vertices in the order they first appear") != std::string::npos) == renumbered);
+  CHECK(load_mesh(out).n_vertices() == load_mesh(in).n_vertices());
+  // An input with a vertex at another's position is refused before any work.
+  Mesh twin = load_mesh(in);
+  twin.set_point(Mesh::VertexHandle(5), twin.point(Mesh::VertexHandle(4)));
+  save_mesh(dir + "/twin.off", twin);
+  CHECK(test::run_tool("quantize " + q(dir + "/twin.off") + " " + q(dir + "/t.stl") + " --bits 12", &o, &e) == 1);
+  CHECK(e.find("the output keeps the input's vertices: 1 vertex at the position of another would merge") !=
+        std::string::npos);
+  CHECK(!std::filesystem::exists(dir + "/t.stl"));
+}
+
 TEST_CASE("msdm quantize: bad input and usage exit codes") {
   const std::string in = test::temp_path("quant_bad_in.off"), out = test::temp_path("quant_bad_out.off");
   save_mesh(in, test::make_sphere(1.0, 2));

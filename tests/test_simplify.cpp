@@ -407,6 +407,31 @@ TEST_CASE("msdm simplify: JSON contract, and compare on the written file gives t
   CHECK(json::parse(c)["value"].get<double>() == g["value"].get<double>());
 }
 
+TEST_CASE("msdm simplify to STL: the value reported is the written file's, bit for bit; isolated vertices are refused") {
+  // STL renumbers the vertices in the order they first appear in the faces;
+  // simplify numbers its result so, and measures that.
+  const std::string in = test::temp_path("simplify_stl_in.off"), out = test::temp_path("simplify_stl_out.stl");
+  save_mesh(in, bumpy_sphere(3));
+  std::string o, e, c;
+  for (const char* args : {" --max-msdm2 0.2 --json", " --target-ratio 0.3 --order quadric --json"}) {
+    REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\"" + args, &o, &e) == 0);
+    const json j = json::parse(o);
+    REQUIRE(test::run_tool("compare \"" + in + "\" \"" + out + "\" --json", &c) == 0);
+    CHECK(json::parse(c)["value"].get<double>() == j["value"].get<double>());
+    CHECK(json::parse(c)["vertices"]["test"] == j["vertices"]["output"]);
+  }
+  // An input with an isolated vertex (simplify keeps it; STL cannot): refused
+  // before any work, nothing written.
+  Mesh lone = bumpy_sphere(3);
+  lone.add_vertex(Mesh::Point(0.0, 0.0, 0.0));
+  const std::string lone_in = test::temp_path("simplify_stl_lone.off"), lone_out = test::temp_path("simplify_lone.stl");
+  save_mesh(lone_in, lone);
+  std::filesystem::remove(lone_out);
+  CHECK(test::run_tool("simplify \"" + lone_in + "\" \"" + lone_out + "\" --target-ratio 0.5", &o, &e) == 1);
+  CHECK(e.find("1 isolated vertex, which simplify keeps, would be lost") != std::string::npos);
+  CHECK(!std::filesystem::exists(lone_out));
+}
+
 TEST_CASE("msdm simplify: usage errors exit 2, refused requests exit 1 with one line, inputs never overwritten") {
   const std::string in = test::temp_path("simplify_bad.off");
   save_mesh(in, test::make_sphere(1.0, 2));

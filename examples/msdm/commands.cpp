@@ -59,6 +59,18 @@ const CLI::Validator& non_negative_number() {
 
 void note(const std::string& text) { std::cerr << "msdm: note: " << text << "\n"; }
 
+void check_stl_output(const std::string& output, const Mesh& input) {
+  if (!is_stl_path(output)) return;
+  const StlReadBack back = stl_read_back(input);
+  if (const std::string why = back.losses(); !why.empty())
+    throw Error(output + ": STL keeps no vertex list, and the output keeps the input's vertices: " + why +
+                "; write .off, .ply or .obj");
+  if (back.renumbered)
+    note(output + ": STL numbers the vertices in the order they first appear in the faces, not the input's, so "
+                  "`msdm compare --metric msdm` will not pair them with the input's (write .off, .ply or .obj to "
+                  "keep the order)");
+}
+
 Mesh load_input(const std::string& path, LoadReport* report) {
   LoadReport local;
   LoadReport& r = report ? *report : local;

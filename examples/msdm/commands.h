@@ -63,6 +63,13 @@ void note(const std::string& text);
 /// the counts.
 Mesh load_input(const std::string& path, LoadReport* report = nullptr);
 
+/// Before any work, for commands whose output keeps every vertex of the
+/// input in its order (quantize, watermark embed): when `output` is an STL
+/// file, throws msdm::Error if the input's vertices could not be written as
+/// they are (StlReadBack::losses), and notes that the file will number them
+/// otherwise when it does (MSDM then no longer pairs them with the input's).
+void check_stl_output(const std::string& output, const Mesh& input);
+
 /// Sets the thread count of the whole run (<= 0: all cores).
 void set_threads(int threads);
 

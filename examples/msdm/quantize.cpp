@@ -47,6 +47,7 @@ int run_quantize(const QuantizeOptions& o) {
   const ScoreBudget budget = resolve_budget(o.budget);
 
   Mesh mesh = load_input(o.input);
+  check_stl_output(o.output, mesh);
   const MeshScorer scorer(mesh, budget.metric, o.threads);
   auto score = [&](const Mesh& m) { return scorer.score(m); };
 

@@ -63,6 +63,17 @@ int run(const SimplifyCli& o) {
   if (o.symmetric) metric = "msdm2_symmetric";
 
   Mesh reference = load_input(o.input);
+  if (is_stl_path(o.output)) {
+    // The result is numbered as the STL reads back (its value is the file's);
+    // the isolated vertices it keeps could not be written.
+    opt.number_by_faces = true;
+    std::size_t isolated = 0;
+    for (auto v : reference.vertices()) isolated += reference.is_isolated(v);
+    if (isolated)
+      throw Error(fmt::format("{}: STL keeps no vertex list, so the input's {} isolated vert{}, which simplify "
+                              "keeps, would be lost; write .off, .ply or .obj",
+                              o.output, isolated, isolated == 1 ? "ex" : "ices"));
+  }
   // Counts are of the vertices in the files (isolated ones included), as the
   // JSON reports them.
   const std::size_t live = reference.n_vertices();

@@ -67,6 +67,7 @@ int run_embed(const WatermarkOptions& o) {
   const ScoreBudget budget = resolve_budget(o.budget);
 
   const Mesh mesh = load_input(o.input);
+  check_stl_output(o.output, mesh);
   const MeshScorer scorer(mesh, budget.metric, o.threads);
   auto score = [&](const Mesh& m) { return scorer.score(m); };
 
