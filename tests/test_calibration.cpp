@@ -547,6 +547,22 @@ TEST_CASE("msdm calibrate: JSON contract, cached features, calibration file and 
   CHECK(nlohmann::json::parse(so).contains("weights") == false);
   CHECK(nlohmann::json::parse(so)["features"]["computed"] == 0);
 
+  // Scores that fall as the metric grows (quality): fitted, with a note that
+  // budgets will refuse the file.
+  std::string reversed = "reference,test,group,mos\n";
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const auto& r = c.scores.rows[i];
+    char mos[64];
+    std::snprintf(mos, sizeof mos, "%.17g", 1.0 - psychometric(x[i], a, b));
+    reversed += r.reference + "," + r.test + "," + r.group + "," + mos + "\n";
+  }
+  write_file(c.dir + "/reversed.csv", reversed);
+  REQUIRE(test::run_tool("calibrate \"" + c.dir + "/reversed.csv\" --metric msdm2 --json", &so, &se) == 0);
+  CHECK(nlohmann::json::parse(so)["parameters"]["b"].get<double>() > 0);
+  CHECK(se.find("the fitted curve falls as msdm2 grows") != std::string::npos);
+  CHECK(test::run_tool("calibrate \"" + scores + "\" --metric msdm2 --json", &so, &se) == 0);
+  CHECK(se.find("falls") == std::string::npos);
+
   // Usage errors exit 2, bad files exit 1 naming the line.
   CHECK(test::run_tool("calibrate \"" + scores + "\" --metric msdm2 --fit weights", &so, &se) == 2);
   CHECK(test::run_tool("calibrate \"" + scores + "\" --columns colour=x", &so, &se) == 2);

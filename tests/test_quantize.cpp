@@ -1,6 +1,7 @@
 // Uniform position quantization (algorithms/quantize) and the bit search
 // (control/bit_search), and the `msdm quantize` command-line contract.
 #include "algorithms/quantize.h"
+#include "calibration/calibration_file.h"
 #include "control/bit_search.h"
 #include "control/mesh_score.h"
 #include "metric/mesh_io.h"
@@ -253,6 +254,37 @@ TEST_CASE("msdm quantize to STL: vertices that the bits merge are refused, nothi
   CHECK(e.find("the output keeps the input's vertices: 1 vertex at the position of another would merge") !=
         std::string::npos);
   CHECK(!std::filesystem::exists(dir + "/t.stl"));
+}
+
+TEST_CASE("budget_from_mos: a calibration's budget maps back through its curve; quality scales and the top are refused") {
+  const std::string dir = test::temp_path("mos_budget");
+  std::filesystem::create_directories(dir);
+  Calibration c;
+  c.metric = "msdm2";
+  c.a = 1.2;
+  c.b = -4.0;
+  c.scale = 10;
+  write_calibration(dir + "/distortion.json", c);
+  const ScoreBudget b = budget_from_mos(6.0, dir + "/distortion.json");
+  CHECK(b.metric == ScoreMetric::msdm2);
+  // 10 (1 - Phi(1.2 - 4 x)) = 6  <=>  1.2 - 4 x = Phi^-1(0.4) = -0.2533471031357997
+  CHECK(b.value == doctest::Approx((1.2 + 0.2533471031357997) / 4.0).epsilon(1e-12));
+  auto refusal = [&](double mos, const std::string& file) {
+    try {
+      budget_from_mos(mos, file);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  CHECK(refusal(10.0, dir + "/distortion.json").find("at or above the top of") != std::string::npos);
+  CHECK(refusal(0.5, dir + "/distortion.json").find("predicts for an unchanged mesh") != std::string::npos);
+  // Scores that fall as the metric grows (quality, b > 0): "at most Y" would
+  // ask for the worst meshes, so the file is refused for budgets.
+  c.a = -1.2;
+  c.b = 4.0;
+  write_calibration(dir + "/quality.json", c);
+  CHECK(refusal(6.0, dir + "/quality.json").find("its curve falls as msdm2 grows (b = 4)") != std::string::npos);
 }
 
 TEST_CASE("msdm quantize: bad input and usage exit codes") {

@@ -102,6 +102,11 @@ int run_calibrate(const CalibrateCli& o) {
   const CalibrationResult res = calibrate(scores, features, co);
   const Calibration& c = res.calibration;
   const std::string x_label = c.has_weights ? "MSDM with the fitted weights" : o.metric;
+  if (c.b > 0)
+    note(fmt::format("the fitted curve falls as {} grows (b = {:g}): the scores read as quality, not as visible "
+                     "distortion (the seed's, which grow with the metric); --max-mos budgets refuse such a file, "
+                     "so give the scores as scale - mos to use it for budgets",
+                     x_label, c.b));
   if (!o.out.empty()) {
     // A curve flat over the data (a + b x moves by less than 1e-9 across the
     // pairs' metric values: scores that do not vary) cannot map a score back
