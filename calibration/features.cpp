@@ -124,7 +124,7 @@ PairFeatures compute_pair(const Surface& ref, const Surface& test) {
 
 std::vector<PairFeatures> compute_features(const ScoreFile& scores, const std::string& cache_path, int threads,
                                            const std::function<void(std::size_t, std::size_t)>& progress,
-                                           std::size_t* computed) {
+                                           std::size_t* computed, std::vector<std::string>* notes) {
   const std::size_t n = scores.rows.size();
   const std::string params = feature_parameters();
   std::vector<std::string> keys(n);
@@ -168,7 +168,7 @@ std::vector<PairFeatures> compute_features(const ScoreFile& scores, const std::s
 
   std::size_t done = n - todo.size();
   if (progress) progress(done, n);
-  std::vector<std::string> errors(unique.size());
+  std::vector<std::string> errors(unique.size()), frames(unique.size());
   std::mutex mutex;
   const long m = static_cast<long>(unique.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(resolve_threads(threads))
@@ -182,6 +182,8 @@ std::vector<PairFeatures> compute_features(const ScoreFile& scores, const std::s
         ref = Surface::from_mesh(load_mesh(r.reference_path));
         test = Surface::from_mesh(load_mesh(r.test_path));
       }
+      if (const std::string why = frame_mismatch(ref.bbox, test.bbox); !why.empty())
+        frames[u] = scores.path + ":" + std::to_string(r.line) + ": " + r.test_path + ": " + why;
       out[i] = compute_pair(ref, test);
     } catch (const std::exception& e) {
       errors[u] = scores.path + ":" + std::to_string(r.line) + ": " + e.what();
@@ -192,6 +194,9 @@ std::vector<PairFeatures> compute_features(const ScoreFile& scores, const std::s
   }
   for (const auto& e : errors)
     if (!e.empty()) throw Error(e);
+  if (notes)
+    for (auto& f : frames)
+      if (!f.empty()) notes->push_back(std::move(f));
   for (std::size_t i : todo) out[i] = out[first[keys[i]]];
   if (done != n && progress) progress(n, n);
   if (computed) *computed = unique.size();

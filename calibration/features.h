@@ -45,10 +45,13 @@ std::string feature_parameters();
 /// others are computed and the cache is rewritten atomically (cache_path ""
 /// disables caching). `progress(done, total)` is called after each pair, from
 /// one thread at a time. `*computed` (optional) receives the number of pairs
-/// computed rather than read. Throws msdm::Error naming the score file's line
-/// when a mesh cannot be read.
+/// computed rather than read. `*notes` (optional) receives, per pair
+/// computed whose test mesh is not in the reference's frame and units
+/// (frame_mismatch), a line naming the score file's line and the mesh, in
+/// row order. Throws msdm::Error naming the score file's line when a mesh
+/// cannot be read.
 std::vector<PairFeatures> compute_features(const ScoreFile& scores, const std::string& cache_path, int threads = 0,
                                            const std::function<void(std::size_t, std::size_t)>& progress = {},
-                                           std::size_t* computed = nullptr);
+                                           std::size_t* computed = nullptr, std::vector<std::string>* notes = nullptr);
 
 }  // namespace msdm

@@ -85,15 +85,16 @@ std::string coordinate_range_problem(const BoundingBox& box) {
 
 std::string frame_mismatch(const BoundingBox& reference, const BoundingBox& test) {
   // Distance between the boxes: per axis, the gap between the intervals.
+  const std::string advice = "; the metrics assume both meshes in one frame and one unit (check the alignment)";
   const Vec3 gap = (reference.min - test.max).cwiseMax(test.min - reference.max).cwiseMax(0.0);
   const double diagonal = reference.diagonal();
   if (gap.norm() > 1e-9 * diagonal)
     return "its bounding box does not overlap the reference's (they are " + short_number(gap.norm() / diagonal) +
-           " reference diagonals apart)";
+           " reference diagonals apart)" + advice;
   const double r = reference.maxdim(), t = test.maxdim();
   if (r > 0 && t > 0 && (t > kFrameRatio * r || r > kFrameRatio * t))
     return "its bounding box's largest side is " + short_number(t) + " against the reference's " + short_number(r) +
-           " (" + short_number(t > r ? t / r : r / t) + (t > r ? " times larger)" : " times smaller)");
+           " (" + short_number(t > r ? t / r : r / t) + (t > r ? " times larger)" : " times smaller)") + advice;
   return {};
 }
 

@@ -94,7 +94,7 @@ constexpr double kMinExtent = 1e-60;
 std::string coordinate_range_problem(const BoundingBox& box);
 
 /// Why a test mesh does not look to be in the reference's frame and units,
-/// in a sentence, or an empty string: their bounding boxes are apart (by
+/// in a sentence that ends with that advice, or an empty string: their bounding boxes are apart (by
 /// more than 1e-9 of the reference's diagonal), or their largest sides differ
 /// by more than kFrameRatio times. The metrics assume aligned meshes; a
 /// distortion, a simplification or a watermark keeps the box where it was

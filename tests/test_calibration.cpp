@@ -563,6 +563,19 @@ TEST_CASE("msdm calibrate: JSON contract, cached features, calibration file and 
   CHECK(test::run_tool("calibrate \"" + scores + "\" --metric msdm2 --json", &so, &se) == 0);
   CHECK(se.find("falls") == std::string::npos);
 
+  // A test mesh out of its reference's frame gets a note naming the line.
+  {
+    Mesh far = load_mesh(c.dir + "/model0_noise_all_0.0010.off");
+    for (auto v : far.vertices()) far.set_point(v, far.point(v) + Mesh::Point(100.0, 0, 0));
+    save_mesh(c.dir + "/far.off", far);
+    write_file(c.dir + "/far.csv", "reference,test,mos\nmodel0.off,model0_noise_all_0.0010.off,0.2\n"
+                                   "model0.off,far.off,0.4\nmodel0.off,model0_noise_all_0.0020.off,0.3\n");
+    REQUIRE(test::run_tool("calibrate \"" + c.dir + "/far.csv\" --metric msdm2 --no-cache", &so, &se) == 0);
+    CHECK(se.find("far.csv:3: ") != std::string::npos);
+    CHECK(se.find("far.off: its bounding box does not overlap the reference's") != std::string::npos);
+    CHECK(std::count(se.begin(), se.end(), '\n') == 1);
+  }
+
   // Usage errors exit 2, bad files exit 1 naming the line.
   CHECK(test::run_tool("calibrate \"" + scores + "\" --metric msdm2 --fit weights", &so, &se) == 2);
   CHECK(test::run_tool("calibrate \"" + scores + "\" --columns colour=x", &so, &se) == 2);

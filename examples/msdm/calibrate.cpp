@@ -97,7 +97,10 @@ int run_calibrate(const CalibrateCli& o) {
     std::fflush(stderr);
   };
   std::size_t computed = 0;
-  const std::vector<PairFeatures> features = compute_features(scores, cache, o.threads, progress, &computed);
+  std::vector<std::string> frames;
+  const std::vector<PairFeatures> features = compute_features(scores, cache, o.threads, progress, &computed, &frames);
+  for (const std::string& f : frames)
+    note(f);
 
   const CalibrationResult res = calibrate(scores, features, co);
   const Calibration& c = res.calibration;

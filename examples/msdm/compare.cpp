@@ -115,7 +115,7 @@ int run_compare(const CompareOptions& o) {
   const Surface test = load_view(o.test, test_mesh, !o.map.empty() && !map_on_ref);
   const bool same = same_connectivity(ref, test);
   if (const std::string why = frame_mismatch(ref.bbox, test.bbox); !why.empty())
-    note(o.test + ": " + why + "; the metrics assume both meshes in one frame and one unit (check the alignment)");
+    note(o.test + ": " + why);
 
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
