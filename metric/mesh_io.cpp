@@ -78,6 +78,11 @@ std::string one_line(std::string_view s) {
   return out;
 }
 
+/// "1 vertex", "3 vertices".
+std::string counted(std::uint64_t n, const char* one, const char* many) {
+  return std::to_string(n) + " " + (n == 1 ? one : many);
+}
+
 [[noreturn]] void fail(const std::string& path, const std::string& what) {
   throw Error(one_line(path) + ": " + one_line(what));
 }
@@ -423,8 +428,8 @@ void check_off_ascii(const std::string& path, const std::string& text, const Off
   for (std::uint64_t v = 0; v < h.vertices; ++v) {
     c.skip_space_and_comments();
     if (c.at_end())
-      fail(path, "truncated: the OFF header declares " + std::to_string(h.vertices) +
-                     " vertices, the file ends after " + std::to_string(v));
+      fail(path, "truncated: the OFF header declares " + counted(h.vertices, "vertex", "vertices") +
+                     ", the file ends after " + std::to_string(v));
     split_words(strip_comment(c.line()), words);
     if (words.size() < coordinates)
       fail(path, "vertex " + std::to_string(v) + " has " + std::to_string(words.size()) + " numbers, expected " +
@@ -440,13 +445,13 @@ void check_off_ascii(const std::string& path, const std::string& text, const Off
   for (std::uint64_t f = 0; f < h.faces; ++f) {
     c.skip_space_and_comments();
     if (c.at_end())
-      fail(path, "truncated: the OFF header declares " + std::to_string(h.faces) + " faces, the file ends after " +
+      fail(path, "truncated: the OFF header declares " + counted(h.faces, "face", "faces") + ", the file ends after " +
                      std::to_string(f));
     split_words(strip_comment(c.line()), words);
     std::uint64_t n = 0;
     if (!parse_count(words[0], n)) fail(path, "face " + std::to_string(f) + ": bad vertex count " + shown(words[0]));
     if (n + 1 > words.size())
-      fail(path, "face " + std::to_string(f) + " declares " + std::to_string(n) + " vertices but lists " +
+      fail(path, "face " + std::to_string(f) + " declares " + counted(n, "vertex", "vertices") + " but lists " +
                      std::to_string(words.size() - 1) + " (truncated?)");
     for (std::size_t k = 1; k <= n; ++k) {
       std::uint64_t index = 0;
@@ -783,8 +788,8 @@ PlyLayout parse_ply_header(const std::string& path, const std::string& text) {
 }
 
 std::string ply_truncated(const PlyElement& e, std::uint64_t item) {
-  return "truncated: PLY element '" + e.name + "' declares " + std::to_string(e.count) +
-         " items, the data ends in item " + std::to_string(item);
+  return "truncated: PLY element '" + e.name + "' declares " + counted(e.count, "item", "items") +
+         ", the data ends in item " + std::to_string(item);
 }
 
 void check_ply_binary_body(const std::string& path, const std::string& data, const PlyLayout& layout) {
