@@ -102,6 +102,16 @@ int run(const SimplifyCli& o) {
                             metric, res.value, budget, res.runs));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   save_mesh(o.output, mesh);
+  if (opt.target_vertices > 0) {
+    if (opt.target_vertices >= res.vertices_in)
+      note(fmt::format("the target of {} vertices is not below the input's {}: nothing removed", opt.target_vertices,
+                       res.vertices_in));
+    else if (res.vertices_out > opt.target_vertices)
+      note(fmt::format("stopped at {} vertices, above the target of {}: no collapse is left that keeps the mesh "
+                       "manifold and flips no face without moving a boundary vertex or one that spans the bounding "
+                       "box",
+                       res.vertices_out, opt.target_vertices));
+  }
 
   if (o.json) {
     nlohmann::ordered_json j;
