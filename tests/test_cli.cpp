@@ -102,7 +102,11 @@ TEST_CASE("exit codes: 2 for usage errors, 1 for bad input") {
   CHECK(test::run_tool("compare \"" + files().ref + "\" \"" + files().same + "\" --metric nope") == 2);
   CHECK(test::run_tool("compare \"" + files().ref + "\" \"" + files().same + "\" --weights 1,2") == 2);
   CHECK(test::run_tool("compare \"" + files().ref + "\" \"" + files().same + "\" --scales 0") == 2);
-  CHECK(test::run_tool("frobnicate") == 2);
+  CHECK(test::run_tool("frobnicate", nullptr, &err) == 2);
+  CHECK(err == "msdm: usage: unknown command 'frobnicate' (commands: compare, simplify, distort, calibrate, quantize, "
+               "watermark)\n");
+  CHECK(test::run_tool("watermark frob", nullptr, &err) == 2);
+  CHECK(err.find("unknown command 'watermark frob' (watermark commands: embed, detect, attack)") != std::string::npos);
   CHECK(test::run_tool("compare /nonexistent/a.off \"" + files().same + "\"", nullptr, &err) == 1);
   CHECK(lines_of(err) == 1);
   CHECK(err.find("/nonexistent/a.off") != std::string::npos);

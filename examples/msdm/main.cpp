@@ -17,6 +17,29 @@ int main(int argc, char** argv) {
   auto calibrate = add_calibrate(app);
   auto quantize = add_quantize(app);
   auto watermark = add_watermark(app);
+  // CLI11 reports a mistyped command as "A subcommand is required": name it
+  // (at each level: msdm watermark embed).
+  {
+    CLI::App* level = &app;
+    std::string path = "";
+    for (int i = 1; i < argc && argv[i][0] != '-'; ++i) {
+      const auto subs = level->get_subcommands([](CLI::App*) { return true; });
+      if (subs.empty()) break;
+      CLI::App* next = nullptr;
+      std::string names;
+      for (CLI::App* c : subs) {
+        names += (names.empty() ? "" : ", ") + c->get_name();
+        if (c->get_name() == argv[i]) next = c;
+      }
+      if (!next) {
+        std::cerr << "msdm: usage: unknown command '" << path << argv[i] << "' (" << path << "commands: " << names
+                  << ")\n";
+        return 2;
+      }
+      path += next->get_name() + " ";
+      level = next;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
