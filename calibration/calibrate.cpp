@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <sstream>
 
 namespace msdm {
 
@@ -58,12 +57,8 @@ void check_scores(const ScoreFile& scores, const CalibrateOptions& o) {
   if (!(o.scale > 0) || !std::isfinite(o.scale)) throw Error("the score scale must be a positive number");
   for (const ScoreRow& r : scores.rows)
     if (!(r.mos >= 0 && r.mos <= o.scale))
-    {
-      std::ostringstream msg;  // shortest-looking numbers (%g)
-      msg << scores.path << ':' << r.line << ": score " << r.mos << " is outside [0, " << o.scale
-          << "]; give the score scale with --scale";
-      throw Error(msg.str());
-    }
+      throw Error(scores.path + ":" + std::to_string(r.line) + ": score " + message_number(r.mos) + " is outside [0, " +
+                  message_number(o.scale) + "]; give the score scale with --scale");
   check_fit_size(scores.rows.size(), o.fit_weights);
 }
 

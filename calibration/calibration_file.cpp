@@ -16,8 +16,8 @@ double Calibration::predict(double x) const {
 double Calibration::inverse(double score) const {
   const double s = score / scale;
   if (!(s > 0.0 && s < 1.0))
-    throw Error("opinion score " + std::to_string(score) + " is outside the calibrated range (0, " +
-                std::to_string(scale) + ") of metric " + metric);
+    throw Error("opinion score " + message_number(score) + " is outside the calibrated range (0, " +
+                message_number(scale) + ") of metric " + metric);
   return psychometric_inverse(s, a, b);
 }
 

@@ -4,21 +4,11 @@
 #include "metric/msdm.h"
 #include "metric/msdm2.h"
 
-#include <sstream>
 #include <string>
 
 namespace msdm {
 
 const char* score_metric_name(ScoreMetric metric) { return metric == ScoreMetric::msdm ? "msdm" : "msdm2"; }
-
-namespace {
-/// A number as %g prints it (8, 0.0627, 1e-05).
-std::string short_number(double v) {
-  std::ostringstream out;
-  out << v;
-  return out.str();
-}
-}  // namespace
 
 ScoreBudget budget_from_mos(double max_mos, const std::string& calibration_path) {
   ScoreBudget b;
@@ -27,8 +17,8 @@ ScoreBudget budget_from_mos(double max_mos, const std::string& calibration_path)
     b.metric = ScoreMetric::msdm;
     floor_score = psychometric(0.0);
     if (!(max_mos > floor_score && max_mos < 1.0))
-      throw Error("opinion-score budget " + short_number(max_mos) + " outside (" + short_number(floor_score) +
-                  ", 1): the seed's MSDM curve (eq. 17) predicts " + short_number(floor_score) +
+      throw Error("opinion-score budget " + message_number(max_mos) + " outside (" + message_number(floor_score) +
+                  ", 1): the seed's MSDM curve (eq. 17) predicts " + message_number(floor_score) +
                   " for an unchanged mesh");
     b.value = psychometric_inverse(max_mos);  // seed eq. 17 inverted
     return b;
@@ -44,19 +34,19 @@ ScoreBudget budget_from_mos(double max_mos, const std::string& calibration_path)
   // the metric (eq. 17 with b < 0). A curve that falls (b > 0) was fitted to
   // quality scores, on which "at most Y" would ask for the worst meshes.
   if (c.b > 0)
-    throw Error(calibration_path + ": its curve falls as " + c.metric + " grows (b = " + short_number(c.b) +
+    throw Error(calibration_path + ": its curve falls as " + c.metric + " grows (b = " + message_number(c.b) +
                 "): the scores are of quality, while --max-mos bounds a score of visible distortion that grows "
                 "with the metric (seed eq. 17); calibrate on the scores reversed (scale - mos)");
   floor_score = c.predict(0.0);
   if (!(max_mos > floor_score))
-    throw Error("opinion-score budget " + short_number(max_mos) + " is at or below " + short_number(floor_score) +
+    throw Error("opinion-score budget " + message_number(max_mos) + " is at or below " + message_number(floor_score) +
                 ", the score " + calibration_path + " predicts for an unchanged mesh");
   if (!(max_mos < c.scale))
-    throw Error("opinion-score budget " + short_number(max_mos) + " is at or above the top of " + calibration_path +
-                "'s scale (" + short_number(c.scale) + "): every mesh meets it, so it bounds nothing");
+    throw Error("opinion-score budget " + message_number(max_mos) + " is at or above the top of " + calibration_path +
+                "'s scale (" + message_number(c.scale) + "): every mesh meets it, so it bounds nothing");
   b.value = c.inverse(max_mos);
   if (!(b.value > 0.0))
-    throw Error(calibration_path + ": the budget " + short_number(max_mos) + " maps to no positive metric value");
+    throw Error(calibration_path + ": the budget " + message_number(max_mos) + " maps to no positive metric value");
   return b;
 }
 

@@ -3,6 +3,7 @@
 
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -20,6 +21,14 @@ struct MeshTraits : public OpenMesh::DefaultTraits {
   HalfedgeAttributes(OpenMesh::Attributes::PrevHalfedge);
 };
 using Mesh = OpenMesh::TriMesh_ArrayKernelT<MeshTraits>;
+
+/// A number for a message, as printf's %g writes it with `digits`
+/// significant digits (8, 0.0627, 1.57e+03).
+inline std::string message_number(double v, int digits = 6) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
 
 /// Invalid input or a failed operation. The message names the file, the
 /// element and what is wrong, on one line.

@@ -1652,11 +1652,10 @@ StlReadBack stl_read_back(const Mesh& mesh) {
 std::string StlReadBack::losses() const {
   std::string why;
   if (isolated)
-    why = std::to_string(isolated) + (isolated == 1 ? " isolated vertex would be lost" : " isolated vertices would be lost");
+    why = counted(isolated, "isolated vertex", "isolated vertices") + " would be lost";
   if (merged)
-    why += (why.empty() ? "" : ", and ") + std::to_string(merged) +
-           (merged == 1 ? " vertex at the position of another would merge with it"
-                        : " vertices at the position of another would merge with it");
+    why += (why.empty() ? "" : ", and ") + counted(merged, "vertex", "vertices") +
+           " at the position of another would merge with it";
   return why;
 }
 

@@ -47,6 +47,7 @@ Mesh load_mesh(const std::string& path, LoadReport* report = nullptr);
 /// coordinates printed to 17 significant digits, so that load_mesh reads back
 /// the same doubles. Written to a temporary name in the same folder and
 /// renamed, so the file appears whole or not at all.
+///
 /// STL stores each facet's corners and no vertex list: on reading, corners at
 /// one position become one vertex, numbered in order of first appearance in
 /// the facets, and vertices without a face are gone. save_mesh refuses an STL
@@ -67,7 +68,6 @@ struct StlReadBack {
   std::string losses() const;
 };
 StlReadBack stl_read_back(const Mesh& mesh);
-std::string stl_problem(const Mesh& mesh);
 
 /// The documented colour scale of the per-vertex maps: value v in [lo, hi]
 /// goes to t = (v - lo) / (hi - lo) clamped to [0, 1], then blue (t = 0)

@@ -62,23 +62,16 @@ void append_ring(const Mesh& mesh, Mesh::VertexHandle v, const std::vector<Vec3>
   }
 }
 
-namespace {
-std::string short_number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  return buf;
-}
-}  // namespace
 
 std::string coordinate_range_problem(const BoundingBox& box) {
   const double largest = std::max(box.min.cwiseAbs().maxCoeff(), box.max.cwiseAbs().maxCoeff());
   if (!(largest <= kMaxCoordinate))
-    return "coordinates up to " + short_number(largest) + ", too large for double-precision metrics (at most " +
-           short_number(kMaxCoordinate) + "; scale the mesh down)";
+    return "coordinates up to " + message_number(largest, 3) + ", too large for double-precision metrics (at most " +
+           message_number(kMaxCoordinate, 3) + "; scale the mesh down)";
   const double extent = box.maxdim();
   if (extent > 0.0 && extent < kMinExtent)
-    return "a bounding box of largest side " + short_number(extent) +
-           ", too small for double-precision metrics (at least " + short_number(kMinExtent) +
+    return "a bounding box of largest side " + message_number(extent, 3) +
+           ", too small for double-precision metrics (at least " + message_number(kMinExtent, 3) +
            "; scale the mesh up)";
   return {};
 }
@@ -89,12 +82,13 @@ std::string frame_mismatch(const BoundingBox& reference, const BoundingBox& test
   const Vec3 gap = (reference.min - test.max).cwiseMax(test.min - reference.max).cwiseMax(0.0);
   const double diagonal = reference.diagonal();
   if (gap.norm() > 1e-9 * diagonal)
-    return "its bounding box does not overlap the reference's (they are " + short_number(gap.norm() / diagonal) +
-           " reference diagonals apart)" + advice;
+    return "its bounding box does not overlap the reference's (they are " +
+           message_number(gap.norm() / diagonal, 3) + " reference diagonals apart)" + advice;
   const double r = reference.maxdim(), t = test.maxdim();
   if (r > 0 && t > 0 && (t > kFrameRatio * r || r > kFrameRatio * t))
-    return "its bounding box's largest side is " + short_number(t) + " against the reference's " + short_number(r) +
-           " (" + short_number(t > r ? t / r : r / t) + (t > r ? " times larger)" : " times smaller)") + advice;
+    return "its bounding box's largest side is " + message_number(t, 3) + " against the reference's " +
+           message_number(r, 3) + " (" + message_number(t > r ? t / r : r / t, 3) +
+           (t > r ? " times larger)" : " times smaller)") + advice;
   return {};
 }
 

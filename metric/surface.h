@@ -94,12 +94,13 @@ constexpr double kMinExtent = 1e-60;
 std::string coordinate_range_problem(const BoundingBox& box);
 
 /// Why a test mesh does not look to be in the reference's frame and units,
-/// in a sentence that ends with that advice, or an empty string: their bounding boxes are apart (by
-/// more than 1e-9 of the reference's diagonal), or their largest sides differ
-/// by more than kFrameRatio times. The metrics assume aligned meshes; a
-/// distortion, a simplification or a watermark keeps the box where it was
-/// and about its size, but MSDM2 gives a number even for a mesh 50 diagonals
-/// away (the cow pair, shifted: 0.568 against 0.513), so callers say so.
+/// in a sentence that ends with that advice, or an empty string: their
+/// bounding boxes are apart (by more than 1e-9 of the reference's diagonal),
+/// or their largest sides differ by more than kFrameRatio times. The metrics
+/// assume aligned meshes; a distortion, a simplification or a watermark
+/// keeps the box where it was and about its size, but MSDM2 gives a number
+/// even for a mesh 24 diagonals away (the cow pair, shifted: 0.568 against
+/// 0.513), so callers say so.
 constexpr double kFrameRatio = 10.0;
 std::string frame_mismatch(const BoundingBox& reference, const BoundingBox& test);
 

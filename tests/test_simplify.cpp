@@ -436,15 +436,18 @@ TEST_CASE("msdm simplify: a target it cannot reach, or that removes nothing, get
   const std::string in = test::temp_path("simplify_target_in.off"), out = test::temp_path("simplify_target_out.off");
   save_mesh(in, bumpy_sphere(2));  // 162 vertices
   std::string o, e;
-  REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --target-vertices 1 --order quadric --json", &o, &e) == 0);
+  REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --target-vertices 1 --order quadric --json", &o,
+                         &e) == 0);
   const int left = json::parse(o)["vertices"]["output"].get<int>();
   CHECK(left >= 4);  // a closed surface stops at a tetrahedron at the least
   CHECK(int(load_mesh(out).n_vertices()) == left);
   CHECK(e.find("stopped at " + std::to_string(left) + " vertices, above the target of 1") != std::string::npos);
-  REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --target-vertices 500 --order quadric --json", &o, &e) == 0);
+  REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --target-vertices 500 --order quadric --json", &o,
+                         &e) == 0);
   CHECK(json::parse(o)["collapses"] == 0);
   CHECK(e.find("the target of 500 vertices is not below the input's 162: nothing removed") != std::string::npos);
-  REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --target-vertices 100 --order quadric --json", &o, &e) == 0);
+  REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --target-vertices 100 --order quadric --json", &o,
+                         &e) == 0);
   CHECK(json::parse(o)["vertices"]["output"] == 100);
   CHECK(e.find("target") == std::string::npos);
 }

@@ -239,8 +239,8 @@ int run_compare(const CompareOptions& o) {
     std::cout << j.dump() << "\n";
   } else {
     auto sizes = [](const Surface& s) {
-      return fmt::format("{} vert{}, {} face{}", s.vertex_count(), s.vertex_count() == 1 ? "ex" : "ices", s.face_count(),
-                         s.face_count() == 1 ? "" : "s");
+      return fmt::format("{} vert{}, {} face{}", s.vertex_count(), s.vertex_count() == 1 ? "ex" : "ices",
+                         s.face_count(), s.face_count() == 1 ? "" : "s");
     };
     std::cout << fmt::format("reference        {}  ({})\n", o.reference, sizes(ref));
     std::cout << fmt::format("test             {}  ({})\n", o.test, sizes(test));
