@@ -301,6 +301,21 @@ TEST_CASE("msdm quantize --adaptive: JSON, the output meets the budget, usage er
   CHECK(score == doctest::Approx(a["value"].get<double>()).epsilon(1e-9));
   CHECK(score <= 0.25);
 
+  CHECK(e.find("adaptive layout takes") == std::string::npos);  // it saves here: no note
+
+  // A uniformly noisy sphere: every cell keeps the uniform bits, so the
+  // octree's header only adds; the note says so and names the counts.
+  {
+    const std::string even = test::temp_path("aq_even.off");
+    save_mesh(even, test::add_noise(test::make_sphere(1.0, 3), 0.01, 9));
+    REQUIRE(test::run_tool("quantize " + q(even) + " " + q(out) + " --max-msdm 0.25 --adaptive --json", &o, &e) == 0);
+    const json u = json::parse(o)["adaptive"];
+    REQUIRE(u["total_bits"].get<std::uint64_t>() >= u["uniform_bits"].get<std::uint64_t>());
+    CHECK(e.find("the adaptive layout takes " + std::to_string(u["total_bits"].get<std::uint64_t>()) +
+                 " bits, not fewer than the uniform") != std::string::npos);
+    CHECK(e.find("header of " + std::to_string(u["header_bits"].get<std::uint64_t>()) + " bits") != std::string::npos);
+  }
+
   CHECK(test::run_tool("quantize " + q(in) + " " + q(out) + " --bits 8 --adaptive", &o, &e) == 2);
   CHECK(test::run_tool("quantize " + q(in) + " " + q(out) + " --max-msdm 0.2 --octree-depth 3", &o, &e) == 2);
   CHECK(test::run_tool("quantize " + q(in) + " " + q(out) + " --max-msdm 0.2 --adaptive --octree-depth 11", &o, &e) == 2);

@@ -87,6 +87,10 @@ int run_quantize(const QuantizeOptions& o) {
   }
   const Mesh& written = o.adaptive ? ad.quantized : out;
   save_mesh(o.output, written);
+  if (o.adaptive && ad.bits.total() >= ad.uniform_bits)
+    note(fmt::format("{}: the adaptive layout takes {} bits, not fewer than the uniform {} bits' {} (its header of {} "
+                     "bits outweighs what the cells save); quantize without --adaptive for the smaller encoding",
+                     o.output, ad.bits.total(), bits, ad.uniform_bits, ad.bits.header()));
   const FaceChanges faces = face_changes(mesh, written);
   if (faces.collapsed || faces.flipped)
     note(fmt::format("{}: {} of {} faces {} to zero area and {} {} over (normal turned by more than 90 "
