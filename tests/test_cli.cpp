@@ -95,6 +95,21 @@ TEST_CASE("MSDM on quads whose triangulation follows a moved corner says why the
   CHECK(test::run_tool("compare \"" + ref + "\" \"" + moved + "\" --metric msdm --project") == 0);
 }
 
+TEST_CASE("MSDM on the same triangles written from another corner or facing the other way says so") {
+  const std::string ref = test::temp_path("cli_turn_ref.obj"), turned = test::temp_path("cli_turn_test.obj"),
+                    other = test::temp_path("cli_turn_other.obj");
+  const std::string v = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0.2\n";
+  std::ofstream(ref) << v << "f 1 2 3\nf 1 3 4\n";
+  std::ofstream(turned) << v << "f 2 1 3\nf 4 3 1\n";  // both flipped, the first also rotated
+  std::ofstream(other) << v << "f 1 2 4\nf 2 3 4\n";   // the other diagonal
+  std::string out, err;
+  CHECK(test::run_tool("compare \"" + ref + "\" \"" + turned + "\" --metric msdm", &out, &err) == 1);
+  CHECK(err.find("different faces; 2 are the same triangles written from another corner or facing the other way") !=
+        std::string::npos);
+  CHECK(test::run_tool("compare \"" + ref + "\" \"" + other + "\" --metric msdm", &out, &err) == 1);
+  CHECK(err.find("4 vertices each, different faces)") != std::string::npos);
+}
+
 TEST_CASE("exit codes: 2 for usage errors, 1 for bad input") {
   std::string err;
   CHECK(test::run_tool("compare", nullptr, &err) == 2);

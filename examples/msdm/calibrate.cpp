@@ -99,8 +99,7 @@ int run_calibrate(const CalibrateCli& o) {
   std::size_t computed = 0;
   std::vector<std::string> frames;
   const std::vector<PairFeatures> features = compute_features(scores, cache, o.threads, progress, &computed, &frames);
-  for (const std::string& f : frames)
-    note(f);
+  for (const std::string& f : frames) note(f);
 
   const CalibrationResult res = calibrate(scores, features, co);
   const Calibration& c = res.calibration;

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <fstream>
 #include <iostream>
@@ -84,6 +85,23 @@ std::pair<double, double> parse_range(const std::string& text, const std::vector
   return {lo, hi};
 }
 
+/// For two meshes of as many vertices and faces: how many faces are the same
+/// triangle written from another corner or facing the other way, or -1 when
+/// some face is another triangle altogether.
+long turned_faces(const Surface& a, const Surface& b) {
+  if (a.face_count() != b.face_count()) return -1;
+  long turned = 0;
+  for (std::size_t f = 0; f < a.face_count(); ++f) {
+    if (a.triangles[f] == b.triangles[f]) continue;
+    std::array<int, 3> x = a.triangles[f], y = b.triangles[f];
+    std::sort(x.begin(), x.end());
+    std::sort(y.begin(), y.end());
+    if (x != y) return -1;
+    ++turned;
+  }
+  return turned;
+}
+
 int run_compare(const CompareOptions& o) {
   set_threads(o.threads);
   const MsdmWeights weights = parse_weights(o.weights);
@@ -147,10 +165,15 @@ int run_compare(const CompareOptions& o) {
   }
   if (o.metric == "msdm" || all) {
     if (!same && !o.project) {
+      const long turned = ref.vertex_count() == test.vertex_count() ? turned_faces(ref, test) : -1;
       const std::string counts =
           ref.vertex_count() != test.vertex_count()
               ? std::to_string(ref.vertex_count()) + " and " + std::to_string(test.vertex_count()) + " vertices"
               : std::to_string(ref.vertex_count()) + " vertices each, different faces" +
+                    (turned > 0 ? "; " + std::to_string(turned) +
+                                      (turned == 1 ? " is the same triangle" : " are the same triangles") +
+                                      " written from another corner or facing the other way"
+                                : std::string()) +
                     (ear_cut ? "; " + std::to_string(ear_cut) +
                                    (ear_cut == 1 ? " concave polygon was cut at its ears"
                                                  : " concave polygons were cut at their ears") +
