@@ -1111,7 +1111,9 @@ FlatSoup flatten(const std::string& path, Soup&& soup) {
 
 /// Vertices at the position of an earlier vertex, compared exactly (-0 and +0
 /// are the same position): the vertex count less the distinct positions.
-std::size_t duplicate_positions(const std::vector<CgalPoint>& points) {
+/// Points of any type with [0..2] (CGAL's, OpenMesh's).
+template <class Point>
+std::size_t duplicate_positions(const std::vector<Point>& points) {
   using Key = std::array<std::uint64_t, 3>;
   std::vector<Key> keys(points.size());
   for (std::size_t i = 0; i < points.size(); ++i)
@@ -1547,12 +1549,9 @@ void put_le_double(std::string& out, double v) {
 // ------------------------------------------------------------------ public API
 
 std::vector<std::string> LoadReport::notes() const {
-  auto count = [](std::size_t n, const char* one, const char* many) {
-    return std::to_string(n) + " " + (n == 1 ? one : many);
-  };
   std::vector<std::string> lines;
   if (triangulated_polygons) {
-    std::string line = "triangulated " + count(triangulated_polygons, "polygon", "polygons") + " into triangles";
+    std::string line = "triangulated " + counted(triangulated_polygons, "polygon", "polygons") + " into triangles";
     std::vector<std::string> parts;
     if (ear_cut_polygons)
       parts.push_back(std::to_string(ear_cut_polygons) + " concave, whose fan from the first corner would fold, cut at " +
@@ -1569,13 +1568,13 @@ std::vector<std::string> LoadReport::notes() const {
     lines.push_back(line);
   }
   if (dropped_faces)
-    lines.push_back("dropped " + count(dropped_faces, "face", "faces") +
+    lines.push_back("dropped " + counted(dropped_faces, "face", "faces") +
                     " repeating a vertex index (no triangle left)");
   if (split_vertices)
-    lines.push_back("added " + count(split_vertices, "vertex", "vertices") +
+    lines.push_back("added " + counted(split_vertices, "vertex", "vertices") +
                     " to split non-manifold vertices and edges");
   if (isolated_vertices) {
-    std::string line = "kept " + count(isolated_vertices, "isolated vertex", "isolated vertices") + " (no incident face)";
+    std::string line = "kept " + counted(isolated_vertices, "isolated vertex", "isolated vertices") + " (no incident face)";
     // Widened by more than 1 %: every radius of the metrics grows with it.
     if (largest_side > 1.01 * largest_side_of_faces) {
       std::ostringstream widen;
@@ -1587,9 +1586,9 @@ std::vector<std::string> LoadReport::notes() const {
     lines.push_back(line);
   }
   if (duplicate_positions)
-    lines.push_back(count(duplicate_positions, "vertex", "vertices") + " at the position of an earlier vertex (kept)");
+    lines.push_back(counted(duplicate_positions, "vertex", "vertices") + " at the position of an earlier vertex (kept)");
   if (degenerate_triangles)
-    lines.push_back("kept " + count(degenerate_triangles, "zero-area triangle", "zero-area triangles"));
+    lines.push_back("kept " + counted(degenerate_triangles, "zero-area triangle", "zero-area triangles"));
   return lines;
 }
 
@@ -1633,19 +1632,12 @@ StlReadBack stl_read_back(const Mesh& mesh) {
         r.renumbered |= index[c] != next;
         first[c] = next++;
       }
-  std::vector<Vec3> points;
+  std::vector<Mesh::Point> points;  // of the vertices with a face: the ones an STL file holds
   for (auto v : mesh.vertices()) {
-    if (first[v.idx()] < 0) {
-      ++r.isolated;
-      continue;
-    }
-    const auto& p = mesh.point(v);
-    points.emplace_back(p[0], p[1], p[2]);
+    if (first[v.idx()] < 0) ++r.isolated;
+    else points.push_back(mesh.point(v));
   }
-  std::sort(points.begin(), points.end(), [](const Vec3& a, const Vec3& b) {
-    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
-  });
-  for (std::size_t i = 1; i < points.size(); ++i) r.merged += points[i] == points[i - 1];
+  r.merged = duplicate_positions(points);
   return r;
 }
 

@@ -62,13 +62,13 @@ int run(const SimplifyCli& o) {
   std::string metric = score_metric_name(b.metric);
   if (o.symmetric) metric = "msdm2_symmetric";
 
-  Mesh reference = load_input(o.input);
+  LoadReport loaded;
+  Mesh reference = load_input(o.input, &loaded);
   if (is_stl_path(o.output)) {
     // The result is numbered as the STL reads back (its value is the file's);
     // the isolated vertices it keeps could not be written.
     opt.number_by_faces = true;
-    std::size_t isolated = 0;
-    for (auto v : reference.vertices()) isolated += reference.is_isolated(v);
+    const std::size_t isolated = loaded.isolated_vertices;
     if (isolated)
       throw Error(fmt::format("{}: STL keeps no vertex list, so the input's {} isolated vert{}, which simplify "
                               "keeps, would be lost; write .off, .ply or .obj",
