@@ -1351,6 +1351,110 @@ class UnresolvableFaces {
   double largest_tiny_ = 0.0;
 };
 
+/// Which polygons to turn (corner order reversed) so that every edge shared
+/// by exactly two polygons is used in opposite directions by them: a
+/// consistent orientation, without which the halfedge mesh can only take the
+/// turned ones on vertices of their own, cut from their neighbours (the
+/// curvature and the windows then stop at those cuts). Each part connected
+/// through such edges keeps the orientation of the majority of its polygons
+/// (of its lowest-numbered polygon on a tie). A part that cannot be oriented
+/// (a Moebius band) is left as the file has it. Edges of three or more
+/// polygons, and polygons on the same corners as the other one of their edge
+/// (a face written twice), join nothing: those are split as non-manifold.
+/// Returns the count of polygons to turn; flip[f] set for each.
+std::size_t orientation_flips(const FlatSoup& soup, std::vector<char>& flip) {
+  const std::size_t n = soup.polygon_count();
+  flip.assign(n, 0);
+  // Every polygon side as (undirected edge, polygon, forward), sorted by edge.
+  struct Side {
+    std::uint64_t edge;
+    std::uint32_t polygon;
+    bool forward;
+  };
+  std::vector<Side> sides;
+  sides.reserve(soup.corners.size());
+  std::vector<std::uint64_t> corner_set(n, 0);  // a hash of each polygon's sorted corners
+  std::vector<std::uint32_t> sorted;
+  std::uint32_t f = 0;
+  for_each_polygon(soup, [&](const std::vector<std::uint32_t>& corners) {
+    if (corners.size() >= 3) {
+      for (std::size_t k = 0; k < corners.size(); ++k) {
+        const std::uint32_t a = corners[k], b = corners[(k + 1) % corners.size()];
+        sides.push_back({a < b ? (std::uint64_t(a) << 32) | b : (std::uint64_t(b) << 32) | a, f, a < b});
+      }
+      sorted.assign(corners.begin(), corners.end());
+      std::sort(sorted.begin(), sorted.end());
+      std::uint64_t h = sorted.size();
+      for (const std::uint32_t c : sorted) h = (h ^ c) * 0x9E3779B97F4A7C15ull;
+      corner_set[f] = h;
+    }
+    ++f;
+  });
+  std::sort(sides.begin(), sides.end(), [](const Side& x, const Side& y) {
+    return x.edge != y.edge ? x.edge < y.edge : x.polygon < y.polygon;
+  });
+  // Links between the two polygons of each manifold edge, both ways (CSR):
+  // `turn` = the two use the edge in the same direction, so exactly one of
+  // them must be turned.
+  std::vector<std::uint32_t> start(n + 1, 0);
+  auto manifold_pair = [&](std::size_t i) {
+    return i + 1 < sides.size() && sides[i].edge == sides[i + 1].edge &&
+           (i == 0 || sides[i - 1].edge != sides[i].edge) &&
+           (i + 2 >= sides.size() || sides[i + 2].edge != sides[i].edge) && sides[i].polygon != sides[i + 1].polygon &&
+           corner_set[sides[i].polygon] != corner_set[sides[i + 1].polygon];
+  };
+  for (std::size_t i = 0; i < sides.size(); ++i)
+    if (manifold_pair(i)) ++start[sides[i].polygon + 1], ++start[sides[i + 1].polygon + 1];
+  for (std::size_t k = 0; k < n; ++k) start[k + 1] += start[k];
+  std::vector<std::pair<std::uint32_t, bool>> link(start[n]);
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < sides.size(); ++i)
+      if (manifold_pair(i)) {
+        const Side &x = sides[i], &y = sides[i + 1];
+        const bool turn = x.forward == y.forward;
+        link[fill[x.polygon]++] = {y.polygon, turn};
+        link[fill[y.polygon]++] = {x.polygon, turn};
+      }
+  }
+  release(sides);
+  // Breadth-first over each part from its lowest-numbered polygon.
+  std::vector<char> seen(n, 0);
+  std::vector<std::uint32_t> part;
+  std::size_t turned = 0;
+  for (std::uint32_t root = 0; root < n; ++root) {
+    if (seen[root]) continue;
+    seen[root] = 1;
+    part.assign(1, root);
+    std::size_t flips = 0;
+    bool orientable = true;
+    for (std::size_t head = 0; head < part.size(); ++head) {
+      const std::uint32_t g = part[head];
+      for (std::uint32_t k = start[g]; k < start[g + 1]; ++k) {
+        const auto [h, turn] = link[k];
+        const char wanted = char(flip[g] ^ turn);
+        if (seen[h]) {
+          orientable = orientable && flip[h] == wanted;
+          continue;
+        }
+        seen[h] = 1;
+        flip[h] = wanted;
+        flips += flip[h];
+        part.push_back(h);
+      }
+    }
+    if (!orientable) {
+      for (const std::uint32_t g : part) flip[g] = 0;
+      flips = 0;
+    } else if (2 * flips > part.size()) {  // the majority is turned: turn the others instead
+      for (const std::uint32_t g : part) flip[g] ^= 1;
+      flips = part.size() - flips;
+    }
+    turned += flips;
+  }
+  return turned;
+}
+
 /// Builds the mesh, freeing the soup's parts as soon as they are used: the
 /// mesh's arrays are reserved at their final size (no growth by doubling
 /// unless faces must be split).
@@ -1360,60 +1464,94 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, const BoundingBox& box, 
   report.file_faces = soup.polygon_count();
   report.duplicate_positions = duplicate_positions(soup.points);
 
+  std::size_t reserve_edges = 0, reserve_triangles = 0;
+  std::tie(reserve_triangles, reserve_edges) = triangles_and_edges(soup);
   Mesh mesh;
-  {
-    const auto [triangles, edges] = triangles_and_edges(soup);
-    mesh.reserve(file_vertices, edges, triangles);
-  }
+  mesh.reserve(file_vertices, reserve_edges, reserve_triangles);
   for (const auto& p : soup.points) mesh.add_vertex(Mesh::Point(p.x(), p.y(), p.z()));
   release(soup.points);
 
   MutedOpenMeshErrors muted;
   PolygonTriangulator triangulate;
-  UnresolvableFaces small(box.maxdim());
   std::vector<Vec3> outline;
   const std::vector<std::array<std::uint32_t, 3>> triangle{{0, 1, 2}};
   std::vector<std::array<std::uint32_t, 3>> polygon_pieces;
-  for_each_polygon(soup, [&](const std::vector<std::uint32_t>& corners) {
-    if (corners.size() < 3) {
-      ++report.dropped_faces;
-      return;
-    }
-    const std::vector<std::array<std::uint32_t, 3>>* pieces = &triangle;
-    if (corners.size() > 3) {
-      ++report.triangulated_polygons;
-      outline.clear();
-      for (const std::uint32_t c : corners) {
-        const Mesh::Point& q = mesh.point(Mesh::VertexHandle(static_cast<int>(c)));
-        outline.emplace_back(q[0], q[1], q[2]);
+  std::vector<std::uint32_t> reversed;
+  const LoadReport before_faces = report;
+  // Adds the soup's faces to `m` (which holds the file's vertices only),
+  // polygon f turned when flip[f] (flip empty: none turned).
+  auto add_faces = [&](Mesh& m, const std::vector<char>& flip, UnresolvableFaces& small) {
+    std::size_t f = 0;
+    for_each_polygon(soup, [&](const std::vector<std::uint32_t>& file_corners) {
+      const bool turn = !flip.empty() && flip[f++];
+      if (file_corners.size() < 3) {
+        ++report.dropped_faces;
+        return;
       }
-      const auto kind = triangulate(outline, polygon_pieces);
-      report.ear_cut_polygons += kind == PolygonTriangulator::Kind::ears;
-      report.folded_fan_polygons += kind == PolygonTriangulator::Kind::folded_fan;
-      pieces = &polygon_pieces;
-    }
-    for (const auto& piece : *pieces) {
-      Mesh::VertexHandle v[3] = {Mesh::VertexHandle(static_cast<int>(corners[piece[0]])),
-                                 Mesh::VertexHandle(static_cast<int>(corners[piece[1]])),
-                                 Mesh::VertexHandle(static_cast<int>(corners[piece[2]]))};
-      const Mesh::Point a = mesh.point(v[0]), b = mesh.point(v[1]), c = mesh.point(v[2]);
-      if (OpenMesh::cross(b - a, c - a).sqrnorm() == 0.0) ++report.degenerate_triangles;
-      small.add(a, b, c);
-      if (mesh.add_face(v[0], v[1], v[2]).is_valid()) continue;
-      // Non-manifold vertex or edge, or inconsistent orientation: as
-      // OpenMesh's importer does, put the face on fresh copies of its
-      // vertices and mark the copies, the face and its edges.
-      for (auto& h : v) {
-        h = mesh.add_vertex(Mesh::Point(mesh.point(h)));
-        mesh.status(h).set_fixed_nonmanifold(true);
+      const std::vector<std::uint32_t>* corners_ptr = &file_corners;
+      if (turn) {  // the same first corner, the others in reverse
+        reversed.assign(1, file_corners[0]);
+        reversed.insert(reversed.end(), file_corners.rbegin(), file_corners.rend() - 1);
+        corners_ptr = &reversed;
       }
-      report.split_vertices += 3;
-      const Mesh::FaceHandle face = mesh.add_face(v[0], v[1], v[2]);
-      if (!face.is_valid()) fail(path, "OpenMesh refused a face on fresh vertices");
-      mesh.status(face).set_fixed_nonmanifold(true);
-      for (auto e : mesh.fe_range(face)) mesh.status(e).set_fixed_nonmanifold(true);
+      const std::vector<std::uint32_t>& corners = *corners_ptr;
+      const std::vector<std::array<std::uint32_t, 3>>* pieces = &triangle;
+      if (corners.size() > 3) {
+        ++report.triangulated_polygons;
+        outline.clear();
+        for (const std::uint32_t c : corners) {
+          const Mesh::Point& q = m.point(Mesh::VertexHandle(static_cast<int>(c)));
+          outline.emplace_back(q[0], q[1], q[2]);
+        }
+        const auto kind = triangulate(outline, polygon_pieces);
+        report.ear_cut_polygons += kind == PolygonTriangulator::Kind::ears;
+        report.folded_fan_polygons += kind == PolygonTriangulator::Kind::folded_fan;
+        pieces = &polygon_pieces;
+      }
+      for (const auto& piece : *pieces) {
+        Mesh::VertexHandle v[3] = {Mesh::VertexHandle(static_cast<int>(corners[piece[0]])),
+                                   Mesh::VertexHandle(static_cast<int>(corners[piece[1]])),
+                                   Mesh::VertexHandle(static_cast<int>(corners[piece[2]]))};
+        const Mesh::Point a = m.point(v[0]), b = m.point(v[1]), c = m.point(v[2]);
+        if (OpenMesh::cross(b - a, c - a).sqrnorm() == 0.0) ++report.degenerate_triangles;
+        small.add(a, b, c);
+        if (m.add_face(v[0], v[1], v[2]).is_valid()) continue;
+        // Non-manifold vertex or edge, or an orientation no turn could make
+        // consistent: as OpenMesh's importer does, put the face on fresh
+        // copies of its vertices and mark the copies, the face and its edges.
+        for (auto& h : v) {
+          h = m.add_vertex(Mesh::Point(m.point(h)));
+          m.status(h).set_fixed_nonmanifold(true);
+        }
+        report.split_vertices += 3;
+        const Mesh::FaceHandle face = m.add_face(v[0], v[1], v[2]);
+        if (!face.is_valid()) fail(path, "OpenMesh refused a face on fresh vertices");
+        m.status(face).set_fixed_nonmanifold(true);
+        for (auto e : m.fe_range(face)) m.status(e).set_fixed_nonmanifold(true);
+      }
+    });
+  };
+  UnresolvableFaces small(box.maxdim());
+  add_faces(mesh, {}, small);
+  if (report.split_vertices > 0) {
+    // Some faces did not fit: if turning some makes the orientation
+    // consistent, build the mesh again with them turned (only then: a mesh
+    // that fits as it is pays nothing for this).
+    std::vector<char> flip;
+    const std::size_t turned = orientation_flips(soup, flip);
+    if (turned > 0) {
+      std::vector<Mesh::Point> points(file_vertices);
+      for (std::size_t i = 0; i < file_vertices; ++i) points[i] = mesh.point(Mesh::VertexHandle(int(i)));
+      mesh.clear();
+      mesh.reserve(file_vertices, reserve_edges, reserve_triangles);
+      for (const Mesh::Point& p : points) mesh.add_vertex(p);
+      release(points);
+      report = before_faces;
+      report.turned_faces = turned;
+      small = UnresolvableFaces(box.maxdim());
+      add_faces(mesh, flip, small);
     }
-  });
+  }
   release(soup.corners);
   release(soup.sizes);
   if (mesh.n_faces() == 0)
@@ -1570,6 +1708,10 @@ std::vector<std::string> LoadReport::notes() const {
   if (dropped_faces)
     lines.push_back("dropped " + counted(dropped_faces, "face", "faces") +
                     " repeating a vertex index (no triangle left)");
+  if (turned_faces)
+    lines.push_back("turned " + counted(turned_faces, "face", "faces") +
+                    " to orient " + (turned_faces == 1 ? "it" : "them") +
+                    " like their neighbours (each connected part keeps the orientation of most of its faces)");
   if (split_vertices)
     lines.push_back("added " + counted(split_vertices, "vertex", "vertices") +
                     " to split non-manifold vertices and edges");

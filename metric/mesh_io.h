@@ -23,6 +23,7 @@ struct LoadReport {
   std::size_t ear_cut_polygons = 0;      ///< of those, concave ones whose fan would fold: cut at their ears
   std::size_t folded_fan_polygons = 0;   ///< such ones too long for ear clipping: fanned all the same
   std::size_t dropped_faces = 0;         ///< faces that repeat a vertex index (no triangle)
+  std::size_t turned_faces = 0;          ///< faces whose corner order was reversed to orient them like their neighbours
   std::size_t split_vertices = 0;        ///< vertices added to split non-manifold vertices and edges
   std::size_t isolated_vertices = 0;     ///< vertices with no incident face (kept, in place)
   double largest_side = 0.0;             ///< with isolated vertices: the bounding box's largest side, all vertices

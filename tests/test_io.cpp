@@ -2,6 +2,8 @@
 // counts, refusal of broken files with one-line messages, atomic writes.
 //
 #include "metric/mesh_io.h"
+#include "metric/msdm.h"
+#include "metric/msdm2.h"
 #include "support.h"
 
 #include <doctest/doctest.h>
@@ -663,7 +665,6 @@ TEST_CASE("non-manifold input loads with split vertices and every face present")
       {"three triangles on one edge",
        {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}},
        {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}}},
-      {"inconsistent orientation", {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, -1, 0}}, {{0, 1, 2}, {0, 1, 3}}},
       {"the same triangle twice", {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}, {0, 1, 2}}},
   };
   for (const auto& c : cases) {
@@ -700,6 +701,131 @@ TEST_CASE("non-manifold input loads with split vertices and every face present")
     bool noted = false;
     for (const auto& n : report.notes()) noted = noted || n.find("non-manifold") != std::string::npos;
     CHECK(noted);
+  }
+}
+
+namespace {
+
+/// OFF text of `mesh` (17 digits) with the faces of `turn` written with their
+/// corners reversed after the first.
+std::string off_with_turned_faces(const Mesh& mesh, const std::vector<char>& turn) {
+  std::ostringstream out;
+  out.precision(17);
+  out << "OFF\n" << mesh.n_vertices() << " " << mesh.n_faces() << " 0\n";
+  for (auto v : mesh.vertices()) out << mesh.point(v)[0] << " " << mesh.point(v)[1] << " " << mesh.point(v)[2] << "\n";
+  for (auto f : mesh.faces()) {
+    auto c = corners(mesh, f.idx());
+    if (turn[f.idx()]) std::swap(c[1], c[2]);
+    out << "3 " << c[0] << " " << c[1] << " " << c[2] << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace
+
+TEST_CASE("faces written the other way round are turned to orient them like their neighbours") {
+  SUBCASE("two triangles on one edge in the same direction: the second turns (a tie keeps the first)") {
+    const std::string path = test::temp_path("io_turn_two.off");
+    write_file(path, "OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n0 -1 0\n3 0 1 2\n3 0 1 3\n");
+    LoadReport report;
+    const Mesh mesh = load_mesh(path, &report);
+    CHECK(report.turned_faces == 1);
+    CHECK(report.split_vertices == 0);
+    CHECK(mesh.n_vertices() == 4);
+    REQUIRE(mesh.n_faces() == 2);
+    CHECK(corners(mesh, 0) == std::array<int, 3>{0, 1, 2});
+    CHECK(face_at(mesh, 1, {Mesh::Point(0, 0, 0), Mesh::Point(0, -1, 0), Mesh::Point(1, 0, 0)}));
+    const auto notes = report.notes();
+    REQUIRE(notes.size() == 1);
+    CHECK(notes[0].find("turned 1 face to orient it") == 0);
+  }
+  // A bumpy closed sphere, a minority or a majority of its faces turned in
+  // the file.
+  const Mesh original = test::add_noise(test::make_sphere(1.0, 3), 0.01, 7);
+  const std::size_t nf = original.n_faces();
+  std::mt19937 rng(11);
+  SUBCASE("a minority turned: the file's surface comes back face for face, at distance exactly 0") {
+    std::vector<char> turn(nf, 0);
+    std::size_t turned = 0;
+    for (std::size_t f = 0; f < nf; ++f) turned += (turn[f] = rng() % 10 == 0);
+    REQUIRE(turned > 10);
+    const std::string path = test::temp_path("io_turn_minority.off");
+    write_file(path, off_with_turned_faces(original, turn));
+    LoadReport report;
+    const Mesh mesh = load_mesh(path, &report);
+    CHECK(report.turned_faces == turned);
+    CHECK(report.split_vertices == 0);
+    REQUIRE(mesh.n_vertices() == original.n_vertices());
+    REQUIRE(mesh.n_faces() == nf);
+    std::size_t same = 0;
+    for (std::size_t f = 0; f < nf; ++f) same += corners(mesh, int(f)) == corners(original, int(f));
+    CHECK(same == nf);
+    // Before: the turned faces were cut from their neighbours, and MSDM2
+    // saw a distortion where the surface is the same.
+    const Surface a = Surface::from_mesh(original), b = Surface::from_mesh(mesh);
+    CHECK(msdm2(a, b, true).value == 0.0);
+    CHECK(msdm::msdm(a, b).value == 0.0);
+  }
+  SUBCASE("a majority turned: the whole sphere takes their orientation") {
+    std::vector<char> turn(nf, 0);
+    std::size_t turned = 0;
+    for (std::size_t f = 0; f < nf; ++f) turned += (turn[f] = rng() % 10 != 0);
+    const std::string path = test::temp_path("io_turn_majority.off");
+    write_file(path, off_with_turned_faces(original, turn));
+    LoadReport report;
+    const Mesh mesh = load_mesh(path, &report);
+    CHECK(report.turned_faces == nf - turned);
+    CHECK(report.split_vertices == 0);
+    REQUIRE(mesh.n_faces() == nf);
+    std::size_t reversed = 0;
+    for (std::size_t f = 0; f < nf; ++f) {
+      auto c = corners(original, int(f));
+      std::swap(c[1], c[2]);
+      reversed += corners(mesh, int(f)) == c;
+    }
+    CHECK(reversed == nf);
+  }
+  SUBCASE("a Moebius band cannot be oriented: left as written, its conflicting edges split") {
+    // 12 quads around a twisted band, each as two triangles written the way
+    // of their neighbours but for quads 3 and 7; the last quad closes the
+    // band with the twist.
+    const int n = 12;
+    const double pi = std::acos(-1.0);
+    std::vector<Mesh::Point> points;
+    for (int i = 0; i < n; ++i) {
+      const double u = 2 * pi * i / n;
+      for (const double w : {-0.3, 0.3})
+        points.emplace_back((1 + w * std::cos(u / 2)) * std::cos(u), (1 + w * std::cos(u / 2)) * std::sin(u),
+                            w * std::sin(u / 2));
+    }
+    std::vector<std::array<int, 3>> faces;
+    for (int i = 0; i < n; ++i) {
+      const int a = 2 * i, b = 2 * i + 1;
+      const int c = i + 1 < n ? 2 * (i + 1) : 1, d = i + 1 < n ? 2 * (i + 1) + 1 : 0;  // the twist swaps the sides
+      if (i == 3 || i == 7) {
+        faces.push_back({a, d, b});
+        faces.push_back({a, c, d});
+      } else {
+        faces.push_back({a, b, d});
+        faces.push_back({a, d, c});
+      }
+    }
+    std::ostringstream text;
+    text.precision(17);
+    text << "OFF\n" << points.size() << " " << faces.size() << " 0\n";
+    for (const auto& p : points) text << p[0] << " " << p[1] << " " << p[2] << "\n";
+    for (const auto& f : faces) text << "3 " << f[0] << " " << f[1] << " " << f[2] << "\n";
+    const std::string path = test::temp_path("io_turn_moebius.off");
+    write_file(path, text.str());
+    LoadReport report;
+    const Mesh mesh = load_mesh(path, &report);
+    CHECK(report.turned_faces == 0);
+    CHECK(report.split_vertices > 0);
+    REQUIRE(mesh.n_faces() == faces.size());
+    for (std::size_t f = 0; f < faces.size(); ++f) {  // every face as the file has it
+      CAPTURE(f);
+      CHECK(face_at(mesh, int(f), {points[faces[f][0]], points[faces[f][1]], points[faces[f][2]]}));
+    }
   }
 }
 
