@@ -1032,8 +1032,25 @@ Soup load_stl(const std::string& path, std::string& data) {
     while (i < data.size() && std::isspace(static_cast<unsigned char>(data[i]))) ++i;
     std::string first = data.substr(i, 5);
     for (char& c : first) c = char(std::tolower(static_cast<unsigned char>(c)));
-    if (first == "solid" && !binary_stl_layout(data))
+    const bool binary = binary_stl_layout(data);
+    if (first == "solid" && !binary)
       for (char& c : data) c = char(std::tolower(static_cast<unsigned char>(c)));
+    // Neither ASCII nor binary: CGAL would read the bytes as binary records
+    // all the same (an ASCII STL behind a stray byte came out as one
+    // zero-area triangle; a count below the records, as the first records).
+    if (first != "solid" && !binary) {
+      std::ostringstream msg;
+      msg << "is neither an ASCII STL (it does not start with 'solid') nor a binary STL (";
+      if (data.size() < 84) {
+        msg << "it has " << data.size() << " bytes, fewer than the 84 of a binary STL's header and count)";
+      } else {
+        std::uint32_t n = 0;
+        for (int k = 3; k >= 0; --k) n = (n << 8) | static_cast<unsigned char>(data[80 + k]);
+        msg << "its header declares " << counted(n, "triangle", "triangles") << ", " << 84 + 50 * std::uint64_t(n)
+            << " bytes with the header, but the file has " << data.size() << ")";
+      }
+      fail(path, msg.str());
+    }
   }
   Soup soup;
   bool ok = false;
@@ -1737,6 +1754,11 @@ std::vector<std::string> LoadReport::notes() const {
 Mesh load_mesh(const std::string& path, LoadReport* report) {
   const Format format = known_format(path);
   std::string data = read_whole_file(path);
+  // A UTF-8 byte-order mark, as Windows editors write one: not part of the
+  // text (it hid OFF's and PLY's keyword, and an OBJ's first vertex line).
+  // A binary STL's header is arbitrary bytes: left alone.
+  if (data.compare(0, 3, "\xEF\xBB\xBF") == 0 && !(format == Format::stl && binary_stl_layout(data)))
+    data.erase(0, 3);
   if (all_space(data)) fail(path, "is empty");
   Soup soup;
   switch (format) {

@@ -233,6 +233,82 @@ TEST_CASE("round trip keeps doubles that float cannot hold, in every format") {
   }
 }
 
+TEST_CASE("a UTF-8 byte-order mark before the text is not part of it, in every format") {
+  // Windows editors write one; it hid OFF's and PLY's keyword, an OBJ's first
+  // vertex (its faces then pointed one vertex off), and made an ASCII STL read
+  // as binary records (one zero-area triangle).
+  const std::string dir = fresh_dir("io_bom");
+  const Mesh mesh = test::add_noise(test::make_sphere(1.0, 1), 1e-3, 5);
+  for (const char* ext : {".off", ".obj", ".ply", ".stl"}) {
+    CAPTURE(ext);
+    const std::string plain = dir + "/plain" + std::string(ext), marked = dir + "/marked" + std::string(ext);
+    save_mesh(plain, mesh);
+    std::string text = test::slurp(plain);
+    if (std::string(ext) == ".ply") {  // save_mesh writes binary PLY bodies: an ASCII one for the test
+      std::ostringstream ascii;
+      ascii.precision(17);
+      ascii << "ply\nformat ascii 1.0\nelement vertex " << mesh.n_vertices()
+            << "\nproperty double x\nproperty double y\nproperty double z\nelement face " << mesh.n_faces()
+            << "\nproperty list uchar int vertex_indices\nend_header\n";
+      for (auto v : mesh.vertices()) ascii << mesh.point(v)[0] << " " << mesh.point(v)[1] << " " << mesh.point(v)[2] << "\n";
+      for (int f = 0; f < int(mesh.n_faces()); ++f) {
+        const auto c = corners(mesh, f);
+        ascii << "3 " << c[0] << " " << c[1] << " " << c[2] << "\n";
+      }
+      text = ascii.str();
+      write_file(plain, text);
+    }
+    write_file(marked, "\xEF\xBB\xBF" + text);
+    const Mesh a = load_mesh(plain);
+    LoadReport report;
+    const Mesh b = load_mesh(marked, &report);
+    REQUIRE(b.n_vertices() == a.n_vertices());
+    REQUIRE(b.n_faces() == a.n_faces());
+    bool same = true;
+    for (auto v : a.vertices()) same = same && b.point(v) == a.point(v);
+    for (int f = 0; f < int(a.n_faces()); ++f) same = same && corners(b, f) == corners(a, f);
+    CHECK(same);
+    CHECK(report.notes().empty());
+  }
+  // A binary STL's header is free bytes: one that starts with the mark's
+  // bytes is read as binary, all its triangles.
+  const std::string binary = "\xEF\xBB\xBF" + stl_binary({{0, 0, 0, 1, 0, 0, 0, 1, 0}, {0, 0, 0, 0, 0, 1, 1, 0, 0}}).substr(3);
+  write_file(dir + "/binary.stl", binary);
+  const Mesh b = load_mesh(dir + "/binary.stl");
+  CHECK(b.n_faces() == 2);
+  CHECK(b.n_vertices() == 4);
+}
+
+TEST_CASE("an STL file neither ASCII nor laid out as binary is refused, with the counts") {
+  // CGAL read such bytes as binary records all the same: a count below the
+  // records gave the first records, silently.
+  const std::string dir = fresh_dir("io_stl_layout");
+  const std::string two = stl_binary({{0, 0, 0, 1, 0, 0, 0, 1, 0}, {0, 0, 0, 0, 0, 1, 1, 0, 0}});
+  std::string one_declared = two, none_declared = two;
+  one_declared.replace(80, 4, le32(1));
+  none_declared.replace(80, 4, le32(0));
+  const struct {
+    const char* name;
+    std::string bytes;
+    const char* says;
+  } cases[] = {
+      {"count_below.stl", one_declared, "its header declares 1 triangle, 134 bytes with the header, but the file has 184"},
+      {"count_zero.stl", none_declared, "its header declares 0 triangles, 84 bytes with the header, but the file has 184"},
+      {"cut.stl", two.substr(0, 150), "declares 2 triangles, 184 bytes with the header, but the file has 150"},
+      {"stray_byte.stl", "x" + std::string("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"
+                                         "endloop\nendfacet\nendsolid t\n"), "does not start with 'solid'"},
+      {"short.stl", "hello", "it has 5 bytes, fewer than the 84"},
+  };
+  for (const auto& c : cases) {
+    CAPTURE(c.name);
+    write_file(dir + "/" + c.name, c.bytes);
+    const std::string what = load_error(dir + "/" + c.name);
+    CHECK(what.find(c.says) != std::string::npos);
+  }
+  write_file(dir + "/two.stl", two);
+  CHECK(load_mesh(dir + "/two.stl").n_faces() == 2);
+}
+
 TEST_CASE("an ASCII STL with its keywords in capitals reads as the lower-case file does") {
   // Some CAD exporters write "SOLID", "FACET NORMAL", "OUTER LOOP", "VERTEX";
   // CGAL's reader knew lower case only and took such a file for binary.
