@@ -1142,6 +1142,30 @@ std::size_t duplicate_positions(const std::vector<Point>& points) {
   return static_cast<std::size_t>(keys.end() - std::unique(keys.begin(), keys.end()));
 }
 
+/// For every point, the index of the first point at its position (compared
+/// as duplicate_positions compares them): i itself for the first of each.
+std::vector<std::uint32_t> first_at_position(const std::vector<CgalPoint>& points) {
+  struct Key {
+    std::array<std::uint64_t, 3> position;
+    std::uint32_t index;
+  };
+  std::vector<Key> keys(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const double v = points[i][k] + 0.0;  // turns -0 into +0
+      std::memcpy(&keys[i].position[k], &v, sizeof v);
+    }
+    keys[i].index = std::uint32_t(i);
+  }
+  std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
+    return a.position != b.position ? a.position < b.position : a.index < b.index;
+  });
+  std::vector<std::uint32_t> first(points.size());
+  for (std::size_t i = 0; i < keys.size(); ++i)
+    first[keys[i].index] = i > 0 && keys[i].position == keys[i - 1].position ? first[keys[i - 1].index] : keys[i].index;
+  return first;
+}
+
 /// The corners of each polygon with repeated indices dropped, keeping the
 /// first occurrence of each (a set for long polygons, so that a huge one
 /// stays linear).
@@ -1177,6 +1201,51 @@ void for_each_polygon(const FlatSoup& soup, Visit&& visit) {
     visit(filter(next, size));
     next += size;
   }
+}
+
+/// Seams: an edge between two positions that two faces write on different
+/// vertices (positions compared as first_at_position does). Vertices at one
+/// position joined through such edges form a set; returns, for every vertex,
+/// the lowest vertex of its set (itself when it is on no seam). Vertices that
+/// share a position but no edge (a pinch, two fans touching at a point) stay
+/// apart: joining them would make a non-manifold vertex.
+std::vector<std::uint32_t> seam_roots(const FlatSoup& soup, const std::vector<std::uint32_t>& first) {
+  std::vector<std::uint32_t> root(first.size());
+  for (std::size_t v = 0; v < root.size(); ++v) root[v] = std::uint32_t(v);
+  auto find = [&](std::uint32_t v) {
+    while (root[v] != v) v = root[v] = root[root[v]];
+    return v;
+  };
+  auto join = [&](std::uint32_t a, std::uint32_t b) {
+    a = find(a), b = find(b);
+    if (a != b) root[std::max(a, b)] = std::min(a, b);  // the lower one stays the root
+  };
+  struct EdgeAt {
+    std::uint64_t positions;  // the first vertices at its two ends' positions, lower first
+    std::uint32_t a, b;       // its own ends, in that order
+  };
+  std::vector<EdgeAt> edges;
+  edges.reserve(soup.corners.size());
+  for_each_polygon(soup, [&](const std::vector<std::uint32_t>& corners) {
+    if (corners.size() < 3) return;
+    for (std::size_t k = 0; k < corners.size(); ++k) {
+      std::uint32_t a = corners[k], b = corners[(k + 1) % corners.size()];
+      if (first[a] == first[b]) continue;
+      if (first[a] > first[b]) std::swap(a, b);
+      edges.push_back({(std::uint64_t(first[a]) << 32) | first[b], a, b});
+    }
+  });
+  std::sort(edges.begin(), edges.end(), [](const EdgeAt& x, const EdgeAt& y) { return x.positions < y.positions; });
+  // Only edges that two faces write: joining those of three or more faces
+  // would make a non-manifold edge (loading splits such edges apart).
+  for (std::size_t i = 0, j = 0; i < edges.size(); i = j) {
+    while (j < edges.size() && edges[j].positions == edges[i].positions) ++j;
+    if (j - i != 2) continue;
+    join(edges[i].a, edges[i + 1].a);
+    join(edges[i].b, edges[i + 1].b);
+  }
+  for (std::size_t v = 0; v < root.size(); ++v) root[v] = find(std::uint32_t(v));
+  return root;
 }
 
 /// Triangles and edges of the mesh the soup makes when no face needs
@@ -1475,11 +1544,27 @@ std::size_t orientation_flips(const FlatSoup& soup, std::vector<char>& flip) {
 /// Builds the mesh, freeing the soup's parts as soon as they are used: the
 /// mesh's arrays are reserved at their final size (no growth by doubling
 /// unless faces must be split).
-Mesh build_mesh(const std::string& path, FlatSoup soup, const BoundingBox& box, LoadReport& report) {
+Mesh build_mesh(const std::string& path, FlatSoup soup, const BoundingBox& box, const LoadOptions& options,
+                LoadReport& report) {
   const std::size_t file_vertices = soup.points.size();
   report.file_vertices = file_vertices;
   report.file_faces = soup.polygon_count();
   report.duplicate_positions = duplicate_positions(soup.points);
+  // Vertices at one position joined through seams: with `weld`, every face
+  // corner goes to the lowest of them (the others stay in the vertex list,
+  // without faces); without, they are counted.
+  std::vector<std::uint32_t> seam;
+  std::size_t joinable = 0;
+  if (report.duplicate_positions > 0) {
+    seam = seam_roots(soup, first_at_position(soup.points));
+    for (std::size_t v = 0; v < seam.size(); ++v) joinable += seam[v] != v;
+  }
+  if (options.weld && joinable > 0) {
+    for (std::uint32_t& c : soup.corners) c = seam[c];
+    report.welded_vertices = joinable;
+  } else {
+    report.seam_vertices = joinable;
+  }
 
   std::size_t reserve_edges = 0, reserve_triangles = 0;
   std::tie(reserve_triangles, reserve_edges) = triangles_and_edges(soup);
@@ -1580,6 +1665,7 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, const BoundingBox& box, 
   for (std::size_t i = 0; i < file_vertices; ++i) {
     const Mesh::VertexHandle vh(static_cast<int>(i));
     if (mesh.is_isolated(vh)) {
+      if (report.welded_vertices && seam[i] != i) continue;  // welded onto an earlier vertex
       ++report.isolated_vertices;
     } else {
       const Mesh::Point& q = mesh.point(vh);
@@ -1744,14 +1830,26 @@ std::vector<std::string> LoadReport::notes() const {
     }
     lines.push_back(line);
   }
-  if (duplicate_positions)
-    lines.push_back(counted(duplicate_positions, "vertex", "vertices") + " at the position of an earlier vertex (kept)");
+  if (welded_vertices)
+    lines.push_back("welded " + counted(welded_vertices, "vertex", "vertices") + " onto an earlier vertex across " +
+                    (welded_vertices == 1 ? "its seam" : "their seams") + " (kept in the vertex list, without faces)");
+  if (welded_vertices && duplicate_positions > welded_vertices) {
+    lines.push_back(counted(duplicate_positions - welded_vertices, "other vertex", "other vertices") +
+                    " at the position of an earlier vertex, on no seam (kept)");
+  } else if (!welded_vertices && duplicate_positions) {
+    std::string line = counted(duplicate_positions, "vertex", "vertices") + " at the position of an earlier vertex (kept)";
+    if (seam_vertices)
+      line += "; " + std::to_string(seam_vertices) + (seam_vertices == 1 ? " of them is" : " of them are") +
+              " on edges that other faces write on other vertices at the same positions: seams, not joined, where "
+              "the curvature and the windows stop as at a boundary (`msdm compare --weld` joins them)";
+    lines.push_back(line);
+  }
   if (degenerate_triangles)
     lines.push_back("kept " + counted(degenerate_triangles, "zero-area triangle", "zero-area triangles"));
   return lines;
 }
 
-Mesh load_mesh(const std::string& path, LoadReport* report) {
+Mesh load_mesh(const std::string& path, LoadReport* report, const LoadOptions& options) {
   const Format format = known_format(path);
   std::string data = read_whole_file(path);
   // A UTF-8 byte-order mark, as Windows editors write one: not part of the
@@ -1777,7 +1875,7 @@ Mesh load_mesh(const std::string& path, LoadReport* report) {
   }
   const BoundingBox box = check_soup(path, soup);
   LoadReport local;
-  Mesh mesh = build_mesh(path, flatten(path, std::move(soup)), box, local);
+  Mesh mesh = build_mesh(path, flatten(path, std::move(soup)), box, options, local);
   if (report) *report = local;
   return mesh;
 }

@@ -29,11 +29,27 @@ struct LoadReport {
   double largest_side = 0.0;             ///< with isolated vertices: the bounding box's largest side, all vertices
   double largest_side_of_faces = 0.0;    ///< ... and over the vertices of faces only
   std::size_t duplicate_positions = 0;   ///< vertices at the position of an earlier vertex (kept)
+  std::size_t seam_vertices = 0;         ///< of those, ones LoadOptions::weld would join onto an earlier one (seams)
+  std::size_t welded_vertices = 0;       ///< with LoadOptions::weld: vertices whose faces went to an earlier one
   std::size_t degenerate_triangles = 0;  ///< zero-area triangles (kept)
 
   /// One human-readable line per non-zero count, e.g.
   /// "triangulated 12 polygons into triangles".
   std::vector<std::string> notes() const;
+};
+
+/// What load_mesh may change beyond what a manifold triangle mesh needs.
+struct LoadOptions {
+  /// Join faces that meet at a seam of duplicated vertices (as OBJ exporters
+  /// write at normal or texture seams, or a triangle soup): an edge that two
+  /// faces write on different vertices at the same two positions (compared
+  /// exactly) becomes one edge, its ends' vertices joined onto the lowest
+  /// index (edges of three or more faces are not joined: they would be
+  /// non-manifold). Vertices that share a position and no edge (a pinch: two fans
+  /// touching at a point) stay apart. The joined vertices stay in the vertex
+  /// list, in place, without faces (no window, left out of every mean). Off
+  /// by default: SPEC keeps duplicates.
+  bool weld = false;
 };
 
 /// Reads OFF, PLY (ASCII and binary), OBJ or STL, chosen by extension
@@ -42,7 +58,7 @@ struct LoadReport {
 /// Throws msdm::Error (one line naming the file) when the path cannot be read,
 /// the file is empty, truncated or malformed, a face index is out of range, a
 /// coordinate is NaN or infinite, or no face is left.
-Mesh load_mesh(const std::string& path, LoadReport* report = nullptr);
+Mesh load_mesh(const std::string& path, LoadReport* report = nullptr, const LoadOptions& options = {});
 
 /// Writes OFF, PLY (ASCII, double coordinates), OBJ or STL by extension with
 /// coordinates printed to 17 significant digits, so that load_mesh reads back

@@ -279,3 +279,24 @@ TEST_CASE("a test mesh out of the reference's frame or units gets a note; aligne
   REQUIRE(test::run_tool("compare \"" + files().ref + "\" \"" + files().coarse + "\"", &out, &err) == 0);
   CHECK(err.find("frame") == std::string::npos);
 }
+
+TEST_CASE("compare --weld joins a triangle soup's seams; without it the note names them") {
+  const Mesh mesh = test::make_sphere(1.0, 2);
+  const std::string ref = test::temp_path("cli_weld_ref.off"), soup = test::temp_path("cli_weld_soup.obj");
+  save_mesh(ref, mesh);
+  {
+    std::ofstream out(soup);
+    out.precision(17);
+    for (auto f : mesh.faces())
+      for (auto v : mesh.fv_range(f)) out << "v " << mesh.point(v)[0] << " " << mesh.point(v)[1] << " " << mesh.point(v)[2] << "\n";
+    for (std::size_t f = 0; f < mesh.n_faces(); ++f) out << "f " << 3 * f + 1 << " " << 3 * f + 2 << " " << 3 * f + 3 << "\n";
+  }
+  std::string out, err;
+  REQUIRE(test::run_tool("compare \"" + ref + "\" \"" + soup + "\" --json", &out, &err) == 0);
+  const double cut = json::parse(out)["value"].get<double>();
+  CHECK(cut > 0.3);
+  CHECK(err.find("are on edges that other faces write on other vertices at the same positions: seams") != std::string::npos);
+  REQUIRE(test::run_tool("compare \"" + ref + "\" \"" + soup + "\" --weld --json", &out, &err) == 0);
+  CHECK(json::parse(out)["value"].get<double>() < 1e-12);
+  CHECK(err.find("welded " + std::to_string(3 * mesh.n_faces() - mesh.n_vertices()) + " vertices") != std::string::npos);
+}

@@ -905,6 +905,90 @@ TEST_CASE("faces written the other way round are turned to orient them like thei
   }
 }
 
+TEST_CASE("vertices duplicated at a seam: counted and noted, and joined with LoadOptions::weld") {
+  // A square of two triangles whose shared edge's ends are written twice, the
+  // second triangle on the copies (4 and 5).
+  const std::string path = test::temp_path("io_seam.off");
+  write_file(path, "OFF\n6 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 0\n1 1 0\n3 0 1 2\n3 4 5 3\n");
+  LoadReport report;
+  const Mesh cut = load_mesh(path, &report);
+  CHECK(report.duplicate_positions == 2);
+  CHECK(report.seam_vertices == 2);
+  CHECK(report.welded_vertices == 0);
+  std::size_t boundary = 0;
+  for (auto e : cut.edges()) boundary += cut.is_boundary(e);
+  CHECK(boundary == 6);  // two separate triangles
+  auto notes = report.notes();
+  REQUIRE(notes.size() == 1);
+  CHECK(notes[0].find("2 vertices at the position of an earlier vertex (kept); 2 of them are on edges that other faces "
+                      "write on other vertices") == 0);
+  CHECK(notes[0].find("--weld") != std::string::npos);
+
+  LoadOptions weld;
+  weld.weld = true;
+  const Mesh joined = load_mesh(path, &report, weld);
+  CHECK(report.welded_vertices == 2);
+  CHECK(report.seam_vertices == 0);
+  CHECK(report.isolated_vertices == 0);  // the welded ones are not counted as isolated ones of the file
+  REQUIRE(joined.n_vertices() == 6);
+  CHECK(joined.is_isolated(Mesh::VertexHandle(4)));
+  CHECK(joined.is_isolated(Mesh::VertexHandle(5)));
+  CHECK(corners(joined, 1) == std::array<int, 3>{0, 2, 3});
+  boundary = 0;
+  for (auto e : joined.edges()) boundary += joined.is_boundary(e);
+  CHECK(boundary == 4);  // one square
+  notes = report.notes();
+  REQUIRE(notes.size() == 1);
+  CHECK(notes[0] == "welded 2 vertices onto an earlier vertex across their seams (kept in the vertex list, without faces)");
+
+  // Duplicates on no seam are not joined: an isolated copy, and a pinch (two
+  // triangles touching at one point, written on two vertices there).
+  write_file(path, "OFF\n4 1 0\n0 0 0\n1 0 0\n0 1 0\n0 0 0\n3 0 1 2\n");
+  load_mesh(path, &report);
+  CHECK(report.duplicate_positions == 1);
+  CHECK(report.seam_vertices == 0);
+  write_file(path, "OFF\n6 2 0\n0 0 0\n1 0 0\n0 1 0\n0 0 0\n-1 0 0\n0 -1 0\n3 0 1 2\n3 3 4 5\n");
+  const Mesh pinch = load_mesh(path, &report, weld);
+  CHECK(report.duplicate_positions == 1);
+  CHECK(report.welded_vertices == 0);
+  CHECK(report.split_vertices == 0);
+  CHECK(corners(pinch, 1) == std::array<int, 3>{3, 4, 5});
+  notes = report.notes();
+  REQUIRE(notes.size() == 1);
+  CHECK(notes[0] == "1 vertex at the position of an earlier vertex (kept)");
+}
+
+TEST_CASE("a triangle soup welded is the mesh it was cut from, to MSDM2 and MSDM") {
+  // Every face on its own three vertices, as some exporters write: without
+  // welding, every edge is a boundary and MSDM2 sees a strong distortion
+  // where the surface is the same.
+  const Mesh mesh = test::add_noise(test::make_sphere(1.0, 3), 0.01, 9);
+  std::ostringstream text;
+  text.precision(17);
+  text << "OFF\n" << 3 * mesh.n_faces() << " " << mesh.n_faces() << " 0\n";
+  for (int f = 0; f < int(mesh.n_faces()); ++f)
+    for (const int v : corners(mesh, f)) {
+      const auto& p = mesh.point(Mesh::VertexHandle(v));
+      text << p[0] << " " << p[1] << " " << p[2] << "\n";
+    }
+  for (int f = 0; f < int(mesh.n_faces()); ++f) text << "3 " << 3 * f << " " << 3 * f + 1 << " " << 3 * f + 2 << "\n";
+  const std::string path = test::temp_path("io_soup.off");
+  write_file(path, text.str());
+  LoadReport report;
+  const Surface original = Surface::from_mesh(mesh);
+  const Surface cut = Surface::from_mesh(load_mesh(path, &report));
+  CHECK(report.seam_vertices == 3 * mesh.n_faces() - mesh.n_vertices());
+  CHECK(msdm2(original, cut, true).value > 0.3);
+  LoadOptions weld;
+  weld.weld = true;
+  const Surface joined = Surface::from_mesh(load_mesh(path, &report, weld));
+  CHECK(report.welded_vertices == 3 * mesh.n_faces() - mesh.n_vertices());
+  CHECK(report.split_vertices == 0);
+  const double value = msdm2(original, joined, true).value;
+  CHECK(value >= 0.0);
+  CHECK(value < 1e-12);
+}
+
 TEST_CASE("notes: one line per non-zero count") {
   LoadReport r;
   r.file_vertices = 10;

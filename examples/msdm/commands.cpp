@@ -71,10 +71,20 @@ void check_stl_output(const std::string& output, const Mesh& input) {
                   "keep the order)");
 }
 
+namespace {
+LoadOptions input_options;  // one command per process: set by its flags (add_weld)
+}  // namespace
+
+void add_weld(CLI::App& command) {
+  command.add_flag("--weld", input_options.weld,
+                   "give every face corner the first vertex at its position: joins faces at seams of duplicated "
+                   "vertices (the others stay, without faces)");
+}
+
 Mesh load_input(const std::string& path, LoadReport* report) {
   LoadReport local;
   LoadReport& r = report ? *report : local;
-  Mesh mesh = load_mesh(path, &r);
+  Mesh mesh = load_mesh(path, &r, input_options);
   for (const std::string& line : r.notes()) note(path + ": " + line);
   return mesh;
 }

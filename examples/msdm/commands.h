@@ -63,6 +63,9 @@ void note(const std::string& text);
 /// the counts.
 Mesh load_input(const std::string& path, LoadReport* report = nullptr);
 
+/// Adds --weld (LoadOptions::weld for every load_input of the command).
+void add_weld(CLI::App& command);
+
 /// Before any work, for commands whose output keeps every vertex of the
 /// input in its order (quantize, watermark embed): when `output` is an STL
 /// file, throws msdm::Error if the input's vertices could not be written as

@@ -296,6 +296,7 @@ std::function<int()> add_compare(CLI::App& app) {
   c->add_option("--map-range", o->map_range, "colour scale LO,HI of --map (default 0,max)");
   c->add_option("--local", o->local, "write the local values, one per line in vertex order");
   add_threads_json(*c, o->threads, o->json);
+  add_weld(*c);
   return [o] { return run_compare(*o); };
 }
 
