@@ -1129,15 +1129,21 @@ FlatSoup flatten(const std::string& path, Soup&& soup) {
 /// Vertices at the position of an earlier vertex, compared exactly (-0 and +0
 /// are the same position): the vertex count less the distinct positions.
 /// Points of any type with [0..2] (CGAL's, OpenMesh's).
+/// A point's coordinates' bits, -0 written as +0: equal keys, equal positions.
+template <class Point>
+std::array<std::uint64_t, 3> position_key(const Point& p) {
+  std::array<std::uint64_t, 3> key;
+  for (int k = 0; k < 3; ++k) {
+    const double v = p[k] + 0.0;  // turns -0 into +0
+    std::memcpy(&key[k], &v, sizeof v);
+  }
+  return key;
+}
+
 template <class Point>
 std::size_t duplicate_positions(const std::vector<Point>& points) {
-  using Key = std::array<std::uint64_t, 3>;
-  std::vector<Key> keys(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i)
-    for (int k = 0; k < 3; ++k) {
-      const double v = points[i][k] + 0.0;  // turns -0 into +0
-      std::memcpy(&keys[i][k], &v, sizeof v);
-    }
+  std::vector<std::array<std::uint64_t, 3>> keys(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) keys[i] = position_key(points[i]);
   std::sort(keys.begin(), keys.end());
   return static_cast<std::size_t>(keys.end() - std::unique(keys.begin(), keys.end()));
 }
@@ -1150,13 +1156,7 @@ std::vector<std::uint32_t> first_at_position(const std::vector<CgalPoint>& point
     std::uint32_t index;
   };
   std::vector<Key> keys(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    for (int k = 0; k < 3; ++k) {
-      const double v = points[i][k] + 0.0;  // turns -0 into +0
-      std::memcpy(&keys[i].position[k], &v, sizeof v);
-    }
-    keys[i].index = std::uint32_t(i);
-  }
+  for (std::size_t i = 0; i < points.size(); ++i) keys[i] = {position_key(points[i]), std::uint32_t(i)};
   std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
     return a.position != b.position ? a.position < b.position : a.index < b.index;
   });
@@ -1248,15 +1248,18 @@ std::vector<std::uint32_t> seam_roots(const FlatSoup& soup, const std::vector<st
   return root;
 }
 
+/// The edge between vertices a and b as one integer, whichever way round.
+std::uint64_t undirected_edge(std::uint32_t a, std::uint32_t b) {
+  return a < b ? (std::uint64_t(a) << 32) | b : (std::uint64_t(b) << 32) | a;
+}
+
 /// Triangles and edges of the mesh the soup makes when no face needs
 /// splitting (splits add vertices and edges beyond these).
 std::pair<std::size_t, std::size_t> triangles_and_edges(const FlatSoup& soup) {
   std::vector<std::uint64_t> edges;
   edges.reserve(soup.corners.size());
   std::size_t triangles = 0;
-  auto edge = [](std::uint32_t a, std::uint32_t b) {
-    return a < b ? (std::uint64_t(a) << 32) | b : (std::uint64_t(b) << 32) | a;
-  };
+  const auto edge = undirected_edge;
   for_each_polygon(soup, [&](const std::vector<std::uint32_t>& corners) {
     if (corners.size() < 3) return;
     // The fan's edges: the polygon's outline and its diagonals from corner 0
@@ -1466,7 +1469,7 @@ std::size_t orientation_flips(const FlatSoup& soup, std::vector<char>& flip) {
     if (corners.size() >= 3) {
       for (std::size_t k = 0; k < corners.size(); ++k) {
         const std::uint32_t a = corners[k], b = corners[(k + 1) % corners.size()];
-        sides.push_back({a < b ? (std::uint64_t(a) << 32) | b : (std::uint64_t(b) << 32) | a, f, a < b});
+        sides.push_back({undirected_edge(a, b), f, a < b});
       }
       sorted.assign(corners.begin(), corners.end());
       std::sort(sorted.begin(), sorted.end());
