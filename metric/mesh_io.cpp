@@ -1844,7 +1844,7 @@ std::vector<std::string> LoadReport::notes() const {
     if (seam_vertices)
       line += "; " + std::to_string(seam_vertices) + (seam_vertices == 1 ? " of them is" : " of them are") +
               " on edges that other faces write on other vertices at the same positions: seams, not joined, where "
-              "the curvature and the windows stop as at a boundary (`msdm compare --weld` joins them)";
+              "the curvature and the windows stop as at a boundary (--weld joins them)";
     lines.push_back(line);
   }
   if (degenerate_triangles)

@@ -280,8 +280,8 @@ TEST_CASE("a test mesh out of the reference's frame or units gets a note; aligne
   CHECK(err.find("frame") == std::string::npos);
 }
 
-TEST_CASE("compare --weld joins a triangle soup's seams; without it the note names them") {
-  const Mesh mesh = test::make_sphere(1.0, 2);
+TEST_CASE("--weld joins a triangle soup's seams; without it the note names them") {
+  const Mesh mesh = test::add_noise(test::make_sphere(1.0, 2), 0.02, 3);  // norms that vary, for the watermark
   const std::string ref = test::temp_path("cli_weld_ref.off"), soup = test::temp_path("cli_weld_soup.obj");
   save_mesh(ref, mesh);
   {
@@ -299,4 +299,20 @@ TEST_CASE("compare --weld joins a triangle soup's seams; without it the note nam
   REQUIRE(test::run_tool("compare \"" + ref + "\" \"" + soup + "\" --weld --json", &out, &err) == 0);
   CHECK(json::parse(out)["value"].get<double>() < 1e-12);
   CHECK(err.find("welded " + std::to_string(3 * mesh.n_faces() - mesh.n_vertices()) + " vertices") != std::string::npos);
+  // The other commands take it too. Without it the soup's curvature is 0
+  // everywhere (every edge a boundary), so any mark scored MSDM2 0 against it.
+  const std::string marked = test::temp_path("cli_weld_marked.obj");
+  REQUIRE(test::run_tool("watermark embed \"" + soup + "\" \"" + marked +
+                             "\" --key k --payload 1011 --strength 0.2 --metric msdm2 --json",
+                         &out) == 0);
+  CHECK(json::parse(out)["value"].get<double>() == 0.0);
+  REQUIRE(test::run_tool("watermark embed \"" + soup + "\" \"" + marked +
+                             "\" --key k --payload 1011 --strength 0.2 --metric msdm2 --weld --json",
+                         &out) == 0);
+  CHECK(json::parse(out)["value"].get<double>() > 0.05);
+  // simplify: the welded copies stay as faceless vertices, which an STL output
+  // could not hold: refused before any work.
+  CHECK(test::run_tool("simplify \"" + soup + "\" \"" + test::temp_path("cli_weld.stl") + "\" --target-ratio 0.5 --weld",
+                       &out, &err) == 1);
+  CHECK(err.find("isolated") != std::string::npos);
 }

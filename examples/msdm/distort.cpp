@@ -170,6 +170,7 @@ std::function<int()> add_distort(CLI::App& app) {
   c->add_option("--seed", o->seed, "noise seed (default 1); the same seed gives the same meshes")
       ->check(non_negative_number());
   c->add_flag("--json", o->json, "print one JSON object");
+  add_weld(*c);
   return [o] { return run_distort(*o); };
 }
 

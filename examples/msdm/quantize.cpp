@@ -227,6 +227,7 @@ std::function<int()> add_quantize(CLI::App& app) {
       ->check(CLI::IsMember({"ratio", "vertices"}))
       ->needs(adaptive);
   add_threads_json(*c, o->threads, o->json);
+  add_weld(*c);
   return [o] { return run_quantize(*o); };
 }
 

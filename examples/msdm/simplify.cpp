@@ -68,7 +68,7 @@ int run(const SimplifyCli& o) {
     // The result is numbered as the STL reads back (its value is the file's);
     // the isolated vertices it keeps could not be written.
     opt.number_by_faces = true;
-    const std::size_t isolated = loaded.isolated_vertices;
+    const std::size_t isolated = loaded.isolated_vertices + loaded.welded_vertices;  // welded ones stay, faceless
     if (isolated)
       throw Error(fmt::format("{}: STL keeps no vertex list, so the input's {} isolated vert{}, which simplify "
                               "keeps, would be lost; write .off, .ply or .obj",
@@ -159,6 +159,7 @@ std::function<int()> add_simplify(CLI::App& app) {
   c->add_option("IN", o->input, "input mesh: OFF, PLY, OBJ or STL")->required();
   c->add_option("OUT", o->output, "output mesh (format by extension)")->required();
   add_budget_limits(*c, o->budget);
+  add_weld(*c);
   c->add_option("--target-vertices", o->target_vertices, "stop at this many vertices")->check(positive_number());
   c->add_option("--target-ratio", o->target_ratio, "stop at this fraction of the input's vertices")
       ->check(finite_number());

@@ -203,7 +203,10 @@ std::function<int()> add_watermark(CLI::App& app) {
   auto o = std::make_shared<WatermarkOptions>();
   CLI::App* w = app.add_subcommand("watermark", "Blind vertex-norm watermark (Cho, Prost, Jung 2007, method I)");
   w->require_subcommand(1);
-  auto threads = [&](CLI::App* c) { add_threads_json(*c, o->threads, o->json); };
+  auto threads = [&](CLI::App* c) {
+    add_threads_json(*c, o->threads, o->json);
+    add_weld(*c);
+  };
   CLI::App* e = w->add_subcommand("embed", "Embed a payload with the strongest mark within a perceptual budget");
   e->add_option("IN", o->input, "input mesh")->required();
   e->add_option("OUT", o->output, "output (marked) mesh")->required();
