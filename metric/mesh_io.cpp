@@ -675,10 +675,17 @@ struct PlyLayout {
   std::size_t body = 0;
   std::uint64_t vertices = 0;
   std::uint64_t faces = 0;
+  bool strips = false;  // a tristrips element with a vertex_indices list of int
 };
 
 bool is_vertex_element(const std::string& n) { return n == "vertex" || n == "vertices"; }
 bool is_face_element(const std::string& n) { return n == "face" || n == "faces"; }
+/// Triangle strips (Stanford's plytools, the Digital Michelangelo models): one
+/// list of vertex indices per item, -1 ending a strip. CGAL does not read them.
+bool is_strip_element(const std::string& n) { return n == "tristrips"; }
+bool is_strip_list(const PlyElement& e, const PlyProperty& p) {
+  return is_strip_element(e.name) && p.list && p.name == "vertex_indices";
+}
 
 /// The header, read line by line as CGAL's PLY_reader::init does, refusing
 /// what would make CGAL misread the body or dereference null.
@@ -749,7 +756,12 @@ PlyLayout parse_ply_header(const std::string& path, const std::string& text) {
 
   const PlyElement* vertex = nullptr;
   const PlyElement* face = nullptr;
+  const PlyElement* strips = nullptr;
   for (const auto& e : layout.elements) {
+    if (is_strip_element(e.name)) {
+      if (strips) fail(path, "holds more than one PLY tristrips element");
+      strips = &e;
+    }
     if (e.count > 0 && e.properties.empty()) fail(path, "PLY element '" + e.name + "' has no properties");
     if (is_vertex_element(e.name)) {
       if (vertex) fail(path, "holds more than one PLY vertex element");
@@ -784,6 +796,12 @@ PlyLayout parse_ply_header(const std::string& path, const std::string& text) {
     if (!indices) fail(path, "the PLY face element has no vertex_indices list of int or uint");
     layout.faces = face->count;
   }
+  if (strips) {
+    const PlyProperty* p = strips->find("vertex_indices");
+    if (!p || !p->list || !(p->type == PlyType::i32 || p->type == PlyType::u32))
+      fail(path, "the PLY tristrips element has no vertex_indices list of int");
+    layout.strips = true;
+  }
   return layout;
 }
 
@@ -792,7 +810,10 @@ std::string ply_truncated(const PlyElement& e, std::uint64_t item) {
          ", the data ends in item " + std::to_string(item);
 }
 
-void check_ply_binary_body(const std::string& path, const std::string& data, const PlyLayout& layout) {
+/// The body checks below also collect the tristrips' indices into `strips`
+/// (-1 ends a strip), converted to int64.
+void check_ply_binary_body(const std::string& path, const std::string& data, const PlyLayout& layout,
+                           std::vector<std::int64_t>& strips) {
   std::size_t pos = layout.body;
   const bool big = layout.format == PlyFormat::big_endian;
   auto read_count = [&](PlyType t) -> std::int64_t {
@@ -831,6 +852,15 @@ void check_ply_binary_body(const std::string& path, const std::string& data, con
         const std::int64_t n = read_count(p.count_type);
         if (n < 0) fail(path, "PLY element '" + e.name + "' item " + std::to_string(j) + ": negative list length");
         if (static_cast<std::uint64_t>(n) > (data.size() - pos) / ply_size(p.type)) fail(path, ply_truncated(e, j));
+        if (is_strip_list(e, p)) {
+          for (std::int64_t k = 0; k < n; ++k) {
+            std::uint64_t u = 0;
+            for (std::size_t i = 0; i < 4; ++i)
+              u = (u << 8) | static_cast<unsigned char>(data[pos + 4 * std::size_t(k) + (big ? i : 3 - i)]);
+            // int: -1 is 0xffffffff; uint strips end with that value too
+            strips.push_back(u == 0xffffffffu ? -1 : p.type == PlyType::i32 && (u >> 31) ? -2 : std::int64_t(u));
+          }
+        }
         pos += static_cast<std::size_t>(n) * ply_size(p.type);
       }
     }
@@ -838,7 +868,8 @@ void check_ply_binary_body(const std::string& path, const std::string& data, con
   if (!all_space(std::string_view(data).substr(pos))) fail(path, "holds more data than its PLY header declares");
 }
 
-void check_ply_ascii_body(const std::string& path, const std::string& text, const PlyLayout& layout) {
+void check_ply_ascii_body(const std::string& path, const std::string& text, const PlyLayout& layout,
+                          std::vector<std::int64_t>& strips) {
   TextCursor c(text, layout.body);
   for (const auto& e : layout.elements) {
     const bool vertex = is_vertex_element(e.name);
@@ -859,8 +890,17 @@ void check_ply_ascii_body(const std::string& path, const std::string& text, cons
         std::int64_t n = 0;
         if (!parse_integer(w, n) || n < 0 || static_cast<std::uint64_t>(n) > ply_max(p.count_type))
           fail(path, "PLY element '" + e.name + "' item " + std::to_string(j) + ": bad list length " + shown(w));
-        for (std::int64_t k = 0; k < n; ++k)
-          if (c.word().empty()) fail(path, ply_truncated(e, j));
+        const bool strip = is_strip_list(e, p);
+        for (std::int64_t k = 0; k < n; ++k) {
+          const std::string_view v = c.word();
+          if (v.empty()) fail(path, ply_truncated(e, j));
+          if (strip) {
+            std::int64_t i = 0;
+            if (!parse_integer(v, i) || i < -1)
+              fail(path, "PLY tristrips item " + std::to_string(j) + ": " + shown(v) + " is not a vertex index or -1");
+            strips.push_back(i);
+          }
+        }
       }
     }
   }
@@ -868,14 +908,38 @@ void check_ply_ascii_body(const std::string& path, const std::string& text, cons
   if (!c.at_end()) fail(path, "holds more data than its PLY header declares");
 }
 
+/// Appends the triangles of triangle strips (-1 ends a strip) to `polygons`:
+/// in a strip a b c d e ..., (a b c), (c b d), (c d e), ... every other one
+/// turned so that all face one way. Triangles that repeat a vertex (the
+/// joins of a strip) are skipped: they are the encoding, not faces.
+void decode_strips(const std::string& path, const std::vector<std::int64_t>& strips,
+                   std::vector<std::vector<std::size_t>>& polygons) {
+  std::size_t run = 0;  // vertices in the current strip so far
+  for (std::size_t i = 0; i < strips.size(); ++i) {
+    if (strips[i] == -1) {
+      run = 0;
+      continue;
+    }
+    if (strips[i] < 0) fail(path, "PLY tristrips index " + std::to_string(i) + " is negative (only -1 ends a strip)");
+    if (++run < 3) continue;
+    const std::size_t a = std::size_t(strips[i - 2]), b = std::size_t(strips[i - 1]), c = std::size_t(strips[i]);
+    if (a == b || b == c || a == c) continue;
+    if (run % 2 == 1)
+      polygons.push_back({a, b, c});
+    else
+      polygons.push_back({b, a, c});
+  }
+}
+
 Soup load_ply(const std::string& path, std::string& data) {
   const PlyLayout layout = parse_ply_header(path, data);
+  std::vector<std::int64_t> strips;
   if (layout.format == PlyFormat::ascii)
-    check_ply_ascii_body(path, data, layout);
+    check_ply_ascii_body(path, data, layout, strips);
   else
-    check_ply_binary_body(path, data, layout);
+    check_ply_binary_body(path, data, layout, strips);
   if (layout.vertices == 0) fail(path, "has no vertices");
-  if (layout.faces == 0) fail(path, "has no faces");
+  if (layout.faces == 0 && strips.empty()) fail(path, "has no faces");
   Soup soup;
   // The body checks above have seen every declared item in the file, so these
   // counts are bounded by its size.
@@ -893,6 +957,8 @@ Soup load_ply(const std::string& path, std::string& data) {
     fail(path, "CGAL read " + std::to_string(soup.points.size()) + " vertices and " +
                    std::to_string(soup.polygons.size()) + " faces, the header declares " +
                    std::to_string(layout.vertices) + " and " + std::to_string(layout.faces));
+  decode_strips(path, strips, soup.polygons);
+  if (soup.polygons.empty()) fail(path, "has no faces: its triangle strips hold no triangle");
   return soup;
 }
 

@@ -309,6 +309,68 @@ TEST_CASE("an STL file neither ASCII nor laid out as binary is refused, with the
   CHECK(load_mesh(dir + "/two.stl").n_faces() == 2);
 }
 
+TEST_CASE("PLY triangle strips (tristrips) read as their triangles, in ASCII and binary") {
+  // Stanford's plytools and the Digital Michelangelo models store faces as
+  // strips: in a b c d ..., triangles (a b c), (c b d), (c d e), ...; -1 ends
+  // a strip; a repeated index joins strips (no triangle). CGAL reads none.
+  const std::string dir = fresh_dir("io_strips");
+  const std::vector<std::array<double, 3>> points = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  auto header = [&](const char* format, const char* index_type) {
+    std::string h = std::string("ply\nformat ") + format + " 1.0\nelement vertex 4\nproperty double x\n"
+                    "property double y\nproperty double z\nelement tristrips 1\nproperty list int " + index_type +
+                    " vertex_indices\nend_header\n";
+    return h;
+  };
+  // The tetrahedron as one strip 0 1 2 3 0 1; as two strips (-1 restarts);
+  // and as two strips joined by repeated indices (3 3 2 2: four triangles
+  // without area, which keep the parity).
+  const std::vector<std::int64_t> one = {0, 1, 2, 3, 0, 1};
+  const std::vector<std::int64_t> two = {0, 1, 2, 3, -1, 2, 3, 0, 1};
+  const std::vector<std::int64_t> joined = {0, 1, 2, 3, 3, 2, 2, 3, 0, 1};
+  const std::array<std::array<int, 3>, 4> expected = {{{0, 1, 2}, {2, 1, 3}, {2, 3, 0}, {0, 3, 1}}};
+  std::vector<std::pair<std::string, std::string>> files;
+  for (const auto* strip : {&one, &two, &joined}) {
+    const std::string tag = strip == &one ? "one" : strip == &two ? "two" : "joined";
+    std::string ascii = header("ascii", "int");
+    for (const auto& p : points) ascii += std::to_string(p[0]) + " " + std::to_string(p[1]) + " " + std::to_string(p[2]) + "\n";
+    ascii += std::to_string(strip->size());
+    for (const std::int64_t i : *strip) ascii += " " + std::to_string(i);
+    files.push_back({tag + "_ascii.ply", ascii + "\n"});
+    for (const bool big : {false, true})
+      for (const char* type : {"int", "uint"}) {
+        std::string b = header(big ? "binary_big_endian" : "binary_little_endian", type);
+        for (const auto& p : points)
+          for (const double x : p) {
+            std::uint64_t u = 0;
+            std::memcpy(&u, &x, 8);
+            std::string bytes(8, '\0');
+            for (int k = 0; k < 8; ++k) bytes[k] = char((u >> (8 * (big ? 7 - k : k))) & 0xff);
+            b += bytes;
+          }
+        b += big ? be32(std::uint32_t(strip->size())) : le32(std::uint32_t(strip->size()));
+        for (const std::int64_t i : *strip) b += big ? be32(std::uint32_t(i)) : le32(std::uint32_t(i));  // -1 -> 0xffffffff
+        files.push_back({tag + (big ? "_be_" : "_le_") + type + ".ply", b});
+      }
+  }
+  for (const auto& [name, bytes] : files) {
+    CAPTURE(name);
+    write_file(dir + "/" + name, bytes);
+    LoadReport report;
+    const Mesh mesh = load_mesh(dir + "/" + name, &report);
+    REQUIRE(mesh.n_vertices() == 4);
+    REQUIRE(mesh.n_faces() == 4);
+    for (int f = 0; f < 4; ++f) CHECK(corners(mesh, f) == expected[f]);
+    for (auto e : mesh.edges()) CHECK(!mesh.is_boundary(e));  // closed, one orientation
+    CHECK(report.notes().empty());
+  }
+  std::string bad = header("ascii", "int") + "0 0 0\n1 0 0\n0 1 0\n0 0 1\n4 0 1 -5 2\n";
+  write_file(dir + "/negative.ply", bad);
+  CHECK(load_error(dir + "/negative.ply").find("'-5' is not a vertex index or -1") != std::string::npos);
+  bad = header("ascii", "int") + "0 0 0\n1 0 0\n0 1 0\n0 0 1\n5 0 1 -1 2 3\n";
+  write_file(dir + "/short.ply", bad);
+  CHECK(load_error(dir + "/short.ply").find("its triangle strips hold no triangle") != std::string::npos);
+}
+
 TEST_CASE("an ASCII STL with its keywords in capitals reads as the lower-case file does") {
   // Some CAD exporters write "SOLID", "FACET NORMAL", "OUTER LOOP", "VERTEX";
   // CGAL's reader knew lower case only and took such a file for binary.
