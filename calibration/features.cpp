@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <mutex>
 
 namespace msdm {
@@ -58,9 +59,10 @@ std::string content_hash(const std::string& path) {
   return out;
 }
 
-std::string feature_parameters() {
-  return "v1;msdm:curvature=0.005,window=0.015,plain;msdm2:scales=3,reference,forward;"
-         "hausdorff:forward,10/face,seed=1;rms:vertex";
+std::string feature_parameters(const LoadOptions& load) {
+  return std::string("v2;msdm:curvature=0.005,window=0.015,plain;msdm2:scales=3,reference,forward;"
+                     "hausdorff:forward,10/face,seed=1;rms:vertex") +
+         (load.weld ? ";load:weld" : "");
 }
 
 namespace {
@@ -124,9 +126,10 @@ PairFeatures compute_pair(const Surface& ref, const Surface& test) {
 
 std::vector<PairFeatures> compute_features(const ScoreFile& scores, const std::string& cache_path, int threads,
                                            const std::function<void(std::size_t, std::size_t)>& progress,
-                                           std::size_t* computed, std::vector<std::string>* notes) {
+                                           std::size_t* computed, std::vector<std::string>* notes,
+                                           const LoadOptions& load) {
   const std::size_t n = scores.rows.size();
-  const std::string params = feature_parameters();
+  const std::string params = feature_parameters(load);
   std::vector<std::string> keys(n);
   std::map<std::string, std::string> hashes;  // path -> content hash (each file read once)
   for (std::size_t i = 0; i < n; ++i) {
@@ -169,6 +172,8 @@ std::vector<PairFeatures> compute_features(const ScoreFile& scores, const std::s
   std::size_t done = n - todo.size();
   if (progress) progress(done, n);
   std::vector<std::string> errors(unique.size()), frames(unique.size());
+  // What loading said about each file, by the first pair that read it.
+  std::vector<std::vector<std::pair<std::string, std::string>>> loaded(unique.size());
   std::mutex mutex;
   const long m = static_cast<long>(unique.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(resolve_threads(threads))
@@ -179,8 +184,12 @@ std::vector<PairFeatures> compute_features(const ScoreFile& scores, const std::s
       Surface ref, test;
       {
         std::lock_guard<std::mutex> lock(mutex);  // mesh loading stays serial (IO-bound, keeps memory bounded)
-        ref = Surface::from_mesh(load_mesh(r.reference_path));
-        test = Surface::from_mesh(load_mesh(r.test_path));
+        for (const std::string* path : {&r.reference_path, &r.test_path}) {
+          LoadReport report;
+          Surface s = Surface::from_mesh(load_mesh(*path, &report, load));
+          for (const std::string& line : report.notes()) loaded[u].push_back({*path, line});
+          (path == &r.reference_path ? ref : test) = std::move(s);
+        }
       }
       if (const std::string why = frame_mismatch(ref.bbox, test.bbox); !why.empty())
         frames[u] = scores.path + ":" + std::to_string(r.line) + ": " + r.test_path + ": " + why;
@@ -194,9 +203,16 @@ std::vector<PairFeatures> compute_features(const ScoreFile& scores, const std::s
   }
   for (const auto& e : errors)
     if (!e.empty()) throw Error(e);
-  if (notes)
-    for (auto& f : frames)
-      if (!f.empty()) notes->push_back(std::move(f));
+  if (notes) {
+    std::set<std::pair<std::string, std::string>> noted;  // each file's load notes once
+    for (std::size_t u = 0; u < unique.size(); ++u) {
+      const ScoreRow& r = scores.rows[unique[u]];
+      for (const auto& note : loaded[u])
+        if (noted.insert(note).second)
+          notes->push_back(scores.path + ":" + std::to_string(r.line) + ": " + note.first + ": " + note.second);
+      if (!frames[u].empty()) notes->push_back(std::move(frames[u]));
+    }
+  }
   for (std::size_t i : todo) out[i] = out[first[keys[i]]];
   if (done != n && progress) progress(n, n);
   if (computed) *computed = unique.size();

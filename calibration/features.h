@@ -3,6 +3,7 @@
 #pragma once
 
 #include "calibration/scores.h"
+#include "metric/mesh_io.h"
 
 #include <cstdint>
 #include <functional>
@@ -35,8 +36,10 @@ double feature_value(const PairFeatures& f, const std::string& name);
 /// naming the file when it cannot be read.
 std::string content_hash(const std::string& path);
 
-/// The parameters the features depend on, as one string (part of the cache key).
-std::string feature_parameters();
+/// The parameters the features depend on, as one string (part of the cache
+/// key): the metrics' and the loader's (v2: faces turned to one orientation,
+/// byte-order marks skipped; "weld" with LoadOptions::weld).
+std::string feature_parameters(const LoadOptions& load = {});
 
 /// Features of every row of `scores`, in row order, parallel over pairs
 /// (each pair's metrics single-threaded, so results do not depend on the
@@ -47,11 +50,13 @@ std::string feature_parameters();
 /// one thread at a time. `*computed` (optional) receives the number of pairs
 /// computed rather than read. `*notes` (optional) receives, per pair
 /// computed whose test mesh is not in the reference's frame and units
-/// (frame_mismatch), a line naming the score file's line and the mesh, in
-/// row order. Throws msdm::Error naming the score file's line when a mesh
-/// cannot be read.
+/// (frame_mismatch), a line naming the score file's line and the mesh, and
+/// per mesh file read, its LoadReport::notes (once per file, naming the line
+/// of its first row), in row order. Meshes are read with `load`. Throws
+/// msdm::Error naming the score file's line when a mesh cannot be read.
 std::vector<PairFeatures> compute_features(const ScoreFile& scores, const std::string& cache_path, int threads = 0,
                                            const std::function<void(std::size_t, std::size_t)>& progress = {},
-                                           std::size_t* computed = nullptr, std::vector<std::string>* notes = nullptr);
+                                           std::size_t* computed = nullptr, std::vector<std::string>* notes = nullptr,
+                                           const LoadOptions& load = {});
 
 }  // namespace msdm

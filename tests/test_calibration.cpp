@@ -576,6 +576,34 @@ TEST_CASE("msdm calibrate: JSON contract, cached features, calibration file and 
     CHECK(std::count(se.begin(), se.end(), '\n') == 1);
   }
 
+  // What loading says about a file is noted once, naming the line of its
+  // first row; --weld joins a soup's seams, and is part of the cache key.
+  {
+    const Mesh m = load_mesh(c.dir + "/model0.off");
+    std::ostringstream soup;
+    soup.precision(17);
+    for (auto f : m.faces())
+      for (auto v : m.fv_range(f)) soup << "v " << m.point(v)[0] << " " << m.point(v)[1] << " " << m.point(v)[2] << "\n";
+    for (std::size_t f = 0; f < m.n_faces(); ++f) soup << "f " << 3 * f + 1 << " " << 3 * f + 2 << " " << 3 * f + 3 << "\n";
+    write_file(c.dir + "/soup.obj", soup.str());
+    const std::string rows = c.dir + "/soup_dir";
+    std::filesystem::create_directories(rows);
+    write_file(rows + "/soup.csv", "reference,test,mos\n../model0.off,../soup.obj,0.2\n"
+                                   "../model0.off,../model0_noise_all_0.0010.off,0.3\n../model0.off,../soup.obj,0.25\n");
+    REQUIRE(test::run_tool("calibrate \"" + rows + "/soup.csv\" --metric msdm2 --json", &so, &se) == 0);
+    CHECK(nlohmann::json::parse(so)["features"]["computed"] == 2);
+    CHECK(se.find("soup.csv:2: ") != std::string::npos);
+    CHECK(se.find("soup.obj: ") != std::string::npos);
+    const std::size_t seams = se.find("seams, not joined");
+    CHECK(seams != std::string::npos);
+    CHECK(se.find("seams, not joined", seams + 1) == std::string::npos);  // once for its two rows
+    REQUIRE(test::run_tool("calibrate \"" + rows + "/soup.csv\" --metric msdm2 --weld --json", &so, &se) == 0);
+    CHECK(nlohmann::json::parse(so)["features"]["computed"] == 2);  // not the unwelded features of the cache
+    CHECK(se.find("soup.obj: welded ") != std::string::npos);
+    REQUIRE(test::run_tool("calibrate \"" + rows + "/soup.csv\" --metric msdm2 --weld --json", &so, &se) == 0);
+    CHECK(nlohmann::json::parse(so)["features"]["computed"] == 0);
+  }
+
   // Usage errors exit 2, bad files exit 1 naming the line.
   CHECK(test::run_tool("calibrate \"" + scores + "\" --metric msdm2 --fit weights", &so, &se) == 2);
   CHECK(test::run_tool("calibrate \"" + scores + "\" --columns colour=x", &so, &se) == 2);

@@ -98,7 +98,8 @@ int run_calibrate(const CalibrateCli& o) {
   };
   std::size_t computed = 0;
   std::vector<std::string> frames;
-  const std::vector<PairFeatures> features = compute_features(scores, cache, o.threads, progress, &computed, &frames);
+  const std::vector<PairFeatures> features = compute_features(scores, cache, o.threads, progress, &computed, &frames,
+                                                              load_options());
   for (const std::string& f : frames) note(f);
 
   const CalibrationResult res = calibrate(scores, features, co);
@@ -194,6 +195,7 @@ std::function<int()> add_calibrate(CLI::App& app) {
   c->add_option("--columns", o->columns, "column names: reference=NAME,test=NAME,mos=NAME,group=NAME,subject=PREFIX");
   c->add_option("--out", o->out, "write the calibration file (JSON)");
   c->add_option("--plot", o->plot, "write an SVG plot of the scores and the fitted curve");
+  add_weld(*c);
   c->add_option("--loss", o->loss, "robust loss: none (default), huber, cauchy, soft_l1")
       ->check(CLI::IsMember({"none", "huber", "cauchy", "soft_l1"}));
   c->add_option("--loss-scale", o->loss_scale, "scale of the robust loss, in score / S units (default 0.1)")

@@ -81,6 +81,8 @@ void add_weld(CLI::App& command) {
                    "vertices (the others stay, without faces)");
 }
 
+const LoadOptions& load_options() { return input_options; }
+
 Mesh load_input(const std::string& path, LoadReport* report) {
   LoadReport local;
   LoadReport& r = report ? *report : local;

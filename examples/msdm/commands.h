@@ -65,6 +65,8 @@ Mesh load_input(const std::string& path, LoadReport* report = nullptr);
 
 /// Adds --weld (LoadOptions::weld for every load_input of the command).
 void add_weld(CLI::App& command);
+/// The options load_input uses (what the command's flags set).
+const LoadOptions& load_options();
 
 /// Before any work, for commands whose output keeps every vertex of the
 /// input in its order (quantize, watermark embed): when `output` is an STL
