@@ -1192,10 +1192,8 @@ FlatSoup flatten(const std::string& path, Soup&& soup) {
   return flat;
 }
 
-/// Vertices at the position of an earlier vertex, compared exactly (-0 and +0
-/// are the same position): the vertex count less the distinct positions.
-/// Points of any type with [0..2] (CGAL's, OpenMesh's).
 /// A point's coordinates' bits, -0 written as +0: equal keys, equal positions.
+/// Points of any type with [0..2] (CGAL's, OpenMesh's).
 template <class Point>
 std::array<std::uint64_t, 3> position_key(const Point& p) {
   std::array<std::uint64_t, 3> key;
@@ -1206,6 +1204,8 @@ std::array<std::uint64_t, 3> position_key(const Point& p) {
   return key;
 }
 
+/// Vertices at the position of an earlier vertex, compared exactly (-0 and +0
+/// are the same position): the vertex count less the distinct positions.
 template <class Point>
 std::size_t duplicate_positions(const std::vector<Point>& points) {
   std::vector<std::array<std::uint64_t, 3>> keys(points.size());
