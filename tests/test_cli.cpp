@@ -310,8 +310,18 @@ TEST_CASE("--weld joins a triangle soup's seams; without it the note names them"
                              "\" --key k --payload 1011 --strength 0.2 --metric msdm2 --weld --json",
                          &out) == 0);
   CHECK(json::parse(out)["value"].get<double>() > 0.05);
-  // simplify: the welded copies stay as faceless vertices, which an STL output
-  // could not hold: refused before any work.
+  // simplify: a ratio is of the vertices left with faces, so the welded soup
+  // makes as many collapses as the mesh; the welded copies stay as faceless
+  // vertices, which an STL output could not hold: refused before any work.
+  const std::string a = test::temp_path("cli_weld_a.off"), b = test::temp_path("cli_weld_b.off");
+  REQUIRE(test::run_tool("simplify \"" + ref + "\" \"" + a + "\" --target-ratio 0.5 --order quadric --json", &out) == 0);
+  const json from_mesh = json::parse(out);
+  REQUIRE(test::run_tool("simplify \"" + soup + "\" \"" + b + "\" --target-ratio 0.5 --order quadric --weld --json", &out) ==
+          0);
+  const json from_soup = json::parse(out);
+  CHECK(from_soup["collapses"] == from_mesh["collapses"]);
+  CHECK(from_soup["vertices"]["output"].get<std::size_t>() ==
+        from_mesh["vertices"]["output"].get<std::size_t>() + 3 * mesh.n_faces() - mesh.n_vertices());
   CHECK(test::run_tool("simplify \"" + soup + "\" \"" + test::temp_path("cli_weld.stl") + "\" --target-ratio 0.5 --weld",
                        &out, &err) == 1);
   CHECK(err.find("isolated") != std::string::npos);

@@ -76,9 +76,13 @@ int run(const SimplifyCli& o) {
   }
   // Counts are of the vertices in the files (isolated ones included), as the
   // JSON reports them.
-  const std::size_t live = reference.n_vertices();
+  // With --weld, a ratio is of the vertices left with faces: the faceless
+  // copies stay, in the output and in its count.
+  const std::size_t welded = loaded.welded_vertices;
+  const std::size_t live = reference.n_vertices() - welded;
   if (o.target_vertices >= 0) opt.target_vertices = std::size_t(std::max<long long>(o.target_vertices, 1));
-  if (o.target_ratio >= 0) opt.target_vertices = std::max<std::size_t>(1, std::size_t(std::llround(o.target_ratio * double(live))));
+  if (o.target_ratio >= 0)
+    opt.target_vertices = welded + std::max<std::size_t>(1, std::size_t(std::llround(o.target_ratio * double(live))));
   const bool terminal = isatty(STDERR_FILENO);
   const auto t0 = std::chrono::steady_clock::now();
   if (terminal)
