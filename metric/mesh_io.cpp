@@ -367,8 +367,12 @@ std::uint64_t off_header_count(const std::string& path, TextCursor& c, const cha
   return static_cast<std::uint64_t>(n);
 }
 
-OffHeader parse_off_header(const std::string& path, const std::string& text) {
+/// `*edges_missing_at` (if given) is set, before the edge count is read, to
+/// where an edge count would go when the vertex and face counts end their line
+/// (npos otherwise).
+OffHeader parse_off_header(const std::string& path, const std::string& text, std::size_t* edges_missing_at = nullptr) {
   OffHeader h;
+  if (edges_missing_at) *edges_missing_at = std::string::npos;
   TextCursor c(text, 0);
   c.skip_space_and_comments();
   const std::string_view keyword = c.alnum_run();
@@ -415,6 +419,10 @@ OffHeader parse_off_header(const std::string& path, const std::string& text) {
   }
   h.vertices = off_header_count(path, c, "vertex");
   h.faces = off_header_count(path, c, "face");
+  if (edges_missing_at) {
+    TextCursor rest(text, c.pos());
+    if (all_space(strip_comment(rest.line()))) *edges_missing_at = c.pos();
+  }
   off_header_count(path, c, "edge");
   h.body = c.pos();
   return h;
@@ -432,7 +440,7 @@ void check_off_ascii(const std::string& path, const std::string& text, const Off
                      ", the file ends after " + std::to_string(v));
     split_words(strip_comment(c.line()), words);
     if (words.size() < coordinates)
-      fail(path, "vertex " + std::to_string(v) + " has " + std::to_string(words.size()) + " numbers, expected " +
+      fail(path, "vertex " + std::to_string(v) + " has " + counted(words.size(), "number", "numbers") + ", expected " +
                      std::to_string(coordinates));
     for (std::size_t k = 0; k < coordinates; ++k) {
       double d = 0.0;
@@ -569,13 +577,34 @@ Soup read_binary_off(const std::string& path, const std::string& data, const Off
 
 /// The loaders free `text` as soon as they no longer need it (peak memory).
 Soup load_off(const std::string& path, std::string& text) {
-  const OffHeader h = parse_off_header(path, text);
+  OffHeader h;
+  std::size_t edges_missing_at = std::string::npos;
+  try {
+    h = parse_off_header(path, text, &edges_missing_at);
+    if (!h.binary) check_off_ascii(path, text, h);
+  } catch (const Error&) {
+    // "nv nf" alone on their line, as some writers give them (MeshLab reads
+    // them): the edge count was taken from the next line, or from a comment,
+    // and the file failed. Read again with the edge count 0 written in; if
+    // that fails too, the first reading's message stands.
+    if (edges_missing_at == std::string::npos) throw;
+    std::string amended = text;
+    amended.insert(edges_missing_at, " 0");
+    bool read = true;
+    try {
+      h = parse_off_header(path, amended);
+      check_off_ascii(path, amended, h);
+    } catch (const Error&) {
+      read = false;
+    }
+    if (!read) throw;  // the first reading's error
+    text = std::move(amended);
+  }
   if (h.binary) {
     Soup soup = read_binary_off(path, text, h);
     release(text);
     return soup;
   }
-  check_off_ascii(path, text, h);
   if (h.vertices == 0) fail(path, "has no vertices");
   if (h.faces == 0) fail(path, "has no faces");
   Soup soup;

@@ -371,6 +371,29 @@ TEST_CASE("PLY triangle strips (tristrips) read as their triangles, in ASCII and
   CHECK(load_error(dir + "/short.ply").find("its triangle strips hold no triangle") != std::string::npos);
 }
 
+TEST_CASE("an OFF counts line without the edge count reads as with 0, where the file reads no other way") {
+  // "4 4" alone: the edge count was taken from the first vertex line, and the
+  // file refused as "vertex 0 has 2 numbers". MeshLab reads it.
+  const std::string dir = fresh_dir("io_off_two_counts");
+  const std::string body = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n";
+  write_file(dir + "/three.off", "OFF\n4 4 0\n" + body);
+  write_file(dir + "/two.off", "OFF\n4 4\n" + body);
+  write_file(dir + "/two_comment.off", "OFF\n4 4 # vertices, faces\n" + body);
+  write_file(dir + "/next_line.off", "OFF\n4 4\n6\n" + body);  // the edge count on a line of its own: read as it is
+  const Mesh expected = load_mesh(dir + "/three.off");
+  for (const char* name : {"/two.off", "/two_comment.off", "/next_line.off"}) {
+    CAPTURE(name);
+    const Mesh m = load_mesh(dir + name);
+    REQUIRE(m.n_vertices() == 4);
+    REQUIRE(m.n_faces() == 4);
+    for (auto v : m.vertices()) CHECK(m.point(v) == expected.point(v));
+    for (int f = 0; f < 4; ++f) CHECK(corners(m, f) == corners(expected, f));
+  }
+  // Read neither way: the first reading's message.
+  write_file(dir + "/neither.off", "OFF\n4 4\n0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n");
+  CHECK(load_error(dir + "/neither.off").find("vertex 0 has 1 number, expected 3") != std::string::npos);
+}
+
 TEST_CASE("an ASCII STL with its keywords in capitals reads as the lower-case file does") {
   // Some CAD exporters write "SOLID", "FACET NORMAL", "OUTER LOOP", "VERTEX";
   // CGAL's reader knew lower case only and took such a file for binary.
