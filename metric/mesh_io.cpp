@@ -1110,11 +1110,16 @@ Soup load_obj(const std::string& path, std::string& text) {
 
 /// True when `data` is laid out as a binary STL: an 80-byte header, a
 /// triangle count n and n records of 50 bytes.
-bool binary_stl_layout(const std::string& data) {
-  if (data.size() < 84) return false;
+/// The triangle count a binary STL header declares (bytes 80-83, little
+/// endian); `data` holds at least 84 bytes.
+std::uint32_t stl_declared_count(const std::string& data) {
   std::uint32_t n = 0;
   for (int k = 3; k >= 0; --k) n = (n << 8) | static_cast<unsigned char>(data[80 + k]);
-  return data.size() == 84 + 50 * std::uint64_t(n);
+  return n;
+}
+
+bool binary_stl_layout(const std::string& data) {
+  return data.size() >= 84 && data.size() == 84 + 50 * std::uint64_t(stl_declared_count(data));
 }
 
 Soup load_stl(const std::string& path, std::string& data) {
@@ -1139,8 +1144,7 @@ Soup load_stl(const std::string& path, std::string& data) {
       if (data.size() < 84) {
         msg << "it has " << data.size() << " bytes, fewer than the 84 of a binary STL's header and count)";
       } else {
-        std::uint32_t n = 0;
-        for (int k = 3; k >= 0; --k) n = (n << 8) | static_cast<unsigned char>(data[80 + k]);
+        const std::uint32_t n = stl_declared_count(data);
         msg << "its header declares " << counted(n, "triangle", "triangles") << ", " << 84 + 50 * std::uint64_t(n)
             << " bytes with the header, but the file has " << data.size() << ")";
       }
@@ -1233,19 +1237,10 @@ std::array<std::uint64_t, 3> position_key(const Point& p) {
   return key;
 }
 
-/// Vertices at the position of an earlier vertex, compared exactly (-0 and +0
-/// are the same position): the vertex count less the distinct positions.
-template <class Point>
-std::size_t duplicate_positions(const std::vector<Point>& points) {
-  std::vector<std::array<std::uint64_t, 3>> keys(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) keys[i] = position_key(points[i]);
-  std::sort(keys.begin(), keys.end());
-  return static_cast<std::size_t>(keys.end() - std::unique(keys.begin(), keys.end()));
-}
-
 /// For every point, the index of the first point at its position (compared
-/// as duplicate_positions compares them): i itself for the first of each.
-std::vector<std::uint32_t> first_at_position(const std::vector<CgalPoint>& points) {
+/// exactly: -0 and +0 are the same position): i itself for the first of each.
+template <class Point>
+std::vector<std::uint32_t> first_at_position(const std::vector<Point>& points) {
   struct Key {
     std::array<std::uint64_t, 3> position;
     std::uint32_t index;
@@ -1259,6 +1254,15 @@ std::vector<std::uint32_t> first_at_position(const std::vector<CgalPoint>& point
   for (std::size_t i = 0; i < keys.size(); ++i)
     first[keys[i].index] = i > 0 && keys[i].position == keys[i - 1].position ? first[keys[i - 1].index] : keys[i].index;
   return first;
+}
+
+/// Entries i of a map of vertices (first_at_position, seam_roots) that send
+/// i to another vertex: vertices at the position of an earlier one, or joined
+/// onto an earlier one.
+std::size_t count_not_own(const std::vector<std::uint32_t>& first) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < first.size(); ++i) n += first[i] != i;
+  return n;
 }
 
 /// The corners of each polygon with repeated indices dropped, keeping the
@@ -1354,15 +1358,14 @@ std::pair<std::size_t, std::size_t> triangles_and_edges(const FlatSoup& soup) {
   std::vector<std::uint64_t> edges;
   edges.reserve(soup.corners.size());
   std::size_t triangles = 0;
-  const auto edge = undirected_edge;
   for_each_polygon(soup, [&](const std::vector<std::uint32_t>& corners) {
     if (corners.size() < 3) return;
     // The fan's edges: the polygon's outline and its diagonals from corner 0
     // (a concave polygon's ear diagonals differ: the count is a reservation).
     triangles += corners.size() - 2;
-    for (std::size_t k = 1; k < corners.size(); ++k) edges.push_back(edge(corners[k - 1], corners[k]));
-    edges.push_back(edge(corners.back(), corners[0]));
-    for (std::size_t k = 2; k + 1 < corners.size(); ++k) edges.push_back(edge(corners[0], corners[k]));
+    for (std::size_t k = 1; k < corners.size(); ++k) edges.push_back(undirected_edge(corners[k - 1], corners[k]));
+    edges.push_back(undirected_edge(corners.back(), corners[0]));
+    for (std::size_t k = 2; k + 1 < corners.size(); ++k) edges.push_back(undirected_edge(corners[0], corners[k]));
   });
   std::sort(edges.begin(), edges.end());
   return {triangles, static_cast<std::size_t>(std::unique(edges.begin(), edges.end()) - edges.begin())};
@@ -1647,15 +1650,18 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, const BoundingBox& box, 
   const std::size_t file_vertices = soup.points.size();
   report.file_vertices = file_vertices;
   report.file_faces = soup.polygon_count();
-  report.duplicate_positions = duplicate_positions(soup.points);
   // Vertices at one position joined through seams: with `weld`, every face
   // corner goes to the lowest of them (the others stay in the vertex list,
   // without faces); without, they are counted.
   std::vector<std::uint32_t> seam;
   std::size_t joinable = 0;
-  if (report.duplicate_positions > 0) {
-    seam = seam_roots(soup, first_at_position(soup.points));
-    for (std::size_t v = 0; v < seam.size(); ++v) joinable += seam[v] != v;
+  {
+    const std::vector<std::uint32_t> first = first_at_position(soup.points);
+    report.duplicate_positions = count_not_own(first);
+    if (report.duplicate_positions > 0) {
+      seam = seam_roots(soup, first);
+      joinable = count_not_own(seam);
+    }
   }
   if (options.weld && joinable > 0) {
     for (std::uint32_t& c : soup.corners) c = seam[c];
@@ -1997,7 +2003,7 @@ StlReadBack stl_read_back(const Mesh& mesh) {
     if (first[v.idx()] < 0) ++r.isolated;
     else points.push_back(mesh.point(v));
   }
-  r.merged = duplicate_positions(points);
+  r.merged = count_not_own(first_at_position(points));
   return r;
 }
 

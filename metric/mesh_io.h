@@ -54,7 +54,10 @@ struct LoadOptions {
 
 /// Reads OFF, PLY (ASCII and binary), OBJ or STL, chosen by extension
 /// (case-insensitive). Vertex i of the result is vertex i of the file; vertices
-/// added to split non-manifold configurations come after them.
+/// added to split non-manifold configurations come after them. Faces keep the
+/// file's order; those written the other way round from their neighbours are
+/// turned (LoadReport::turned_faces). A leading UTF-8 byte-order mark is
+/// skipped; PLY triangle strips (`tristrips`) are read as their triangles.
 /// Throws msdm::Error (one line naming the file) when the path cannot be read,
 /// the file is empty, truncated or malformed, a face index is out of range, a
 /// coordinate is NaN or infinite, or no face is left.

@@ -105,6 +105,14 @@ Mesh make_patch(const std::function<Mesh::Point(double, double)>& map, double ex
   return mesh;
 }
 
+void write_soup_obj(const Mesh& mesh, const std::string& path) {
+  std::ofstream out(path);
+  out.precision(17);
+  for (auto f : mesh.faces())
+    for (auto v : mesh.fv_range(f)) out << "v " << mesh.point(v)[0] << " " << mesh.point(v)[1] << " " << mesh.point(v)[2] << "\n";
+  for (std::size_t f = 0; f < mesh.n_faces(); ++f) out << "f " << 3 * f + 1 << " " << 3 * f + 2 << " " << 3 * f + 3 << "\n";
+}
+
 Mesh add_noise(const Mesh& mesh, double amplitude, unsigned seed) {
   Mesh out = mesh;
   std::mt19937_64 rng(seed);

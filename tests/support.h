@@ -41,6 +41,10 @@ Mesh make_patch(const std::function<Mesh::Point(double, double)>& map, double ex
 /// [-amplitude, amplitude] (fixed seed).
 Mesh add_noise(const Mesh& mesh, double amplitude, unsigned seed);
 
+/// Writes `mesh` to `path` as an OBJ triangle soup: every face on three
+/// vertices of its own (17 significant digits), in face order.
+void write_soup_obj(const Mesh& mesh, const std::string& path);
+
 /// Runs the msdm tool with `args`; returns its exit code and fills stdout/stderr.
 /// The whole content of a file ("" when it cannot be read).
 std::string slurp(const std::string& path);

@@ -579,13 +579,7 @@ TEST_CASE("msdm calibrate: JSON contract, cached features, calibration file and 
   // What loading says about a file is noted once, naming the line of its
   // first row; --weld joins a soup's seams, and is part of the cache key.
   {
-    const Mesh m = load_mesh(c.dir + "/model0.off");
-    std::ostringstream soup;
-    soup.precision(17);
-    for (auto f : m.faces())
-      for (auto v : m.fv_range(f)) soup << "v " << m.point(v)[0] << " " << m.point(v)[1] << " " << m.point(v)[2] << "\n";
-    for (std::size_t f = 0; f < m.n_faces(); ++f) soup << "f " << 3 * f + 1 << " " << 3 * f + 2 << " " << 3 * f + 3 << "\n";
-    write_file(c.dir + "/soup.obj", soup.str());
+    test::write_soup_obj(load_mesh(c.dir + "/model0.off"), c.dir + "/soup.obj");
     const std::string rows = c.dir + "/soup_dir";
     std::filesystem::create_directories(rows);
     write_file(rows + "/soup.csv", "reference,test,mos\n../model0.off,../soup.obj,0.2\n"

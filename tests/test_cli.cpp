@@ -284,13 +284,7 @@ TEST_CASE("--weld joins a triangle soup's seams; without it the note names them"
   const Mesh mesh = test::add_noise(test::make_sphere(1.0, 2), 0.02, 3);  // norms that vary, for the watermark
   const std::string ref = test::temp_path("cli_weld_ref.off"), soup = test::temp_path("cli_weld_soup.obj");
   save_mesh(ref, mesh);
-  {
-    std::ofstream out(soup);
-    out.precision(17);
-    for (auto f : mesh.faces())
-      for (auto v : mesh.fv_range(f)) out << "v " << mesh.point(v)[0] << " " << mesh.point(v)[1] << " " << mesh.point(v)[2] << "\n";
-    for (std::size_t f = 0; f < mesh.n_faces(); ++f) out << "f " << 3 * f + 1 << " " << 3 * f + 2 << " " << 3 * f + 3 << "\n";
-  }
+  test::write_soup_obj(mesh, soup);
   std::string out, err;
   REQUIRE(test::run_tool("compare \"" + ref + "\" \"" + soup + "\" --json", &out, &err) == 0);
   const double cut = json::parse(out)["value"].get<double>();

@@ -1048,17 +1048,8 @@ TEST_CASE("a triangle soup welded is the mesh it was cut from, to MSDM2 and MSDM
   // welding, every edge is a boundary and MSDM2 sees a strong distortion
   // where the surface is the same.
   const Mesh mesh = test::add_noise(test::make_sphere(1.0, 3), 0.01, 9);
-  std::ostringstream text;
-  text.precision(17);
-  text << "OFF\n" << 3 * mesh.n_faces() << " " << mesh.n_faces() << " 0\n";
-  for (int f = 0; f < int(mesh.n_faces()); ++f)
-    for (const int v : corners(mesh, f)) {
-      const auto& p = mesh.point(Mesh::VertexHandle(v));
-      text << p[0] << " " << p[1] << " " << p[2] << "\n";
-    }
-  for (int f = 0; f < int(mesh.n_faces()); ++f) text << "3 " << 3 * f << " " << 3 * f + 1 << " " << 3 * f + 2 << "\n";
-  const std::string path = test::temp_path("io_soup.off");
-  write_file(path, text.str());
+  const std::string path = test::temp_path("io_soup.obj");
+  test::write_soup_obj(mesh, path);
   LoadReport report;
   const Surface original = Surface::from_mesh(mesh);
   const Surface cut = Surface::from_mesh(load_mesh(path, &report));

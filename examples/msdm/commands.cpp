@@ -77,8 +77,8 @@ LoadOptions input_options;  // one command per process: set by its flags (add_we
 
 void add_weld(CLI::App& command) {
   command.add_flag("--weld", input_options.weld,
-                   "give every face corner the first vertex at its position: joins faces at seams of duplicated "
-                   "vertices (the others stay, without faces)");
+                   "join faces at seams of duplicated vertices (an edge two faces write on other vertices at the "
+                   "same positions); the joined copies stay, without faces");
 }
 
 const LoadOptions& load_options() { return input_options; }
