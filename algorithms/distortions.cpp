@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <numeric>
 
 namespace msdm {
@@ -171,9 +173,14 @@ void taubin_smooth(Mesh& mesh, int iterations, const std::vector<char>* mask, do
 
 std::string Distortion::name() const {
   char buf[64];
-  if (kind == Kind::noise)
+  if (kind == Kind::noise) {
+    // Four decimals (the corpus's 0.0010 ... 0.0040) where they name the
+    // amplitude exactly; otherwise its shortest exact form (1e-05, 0.00125),
+    // so that two amplitudes never share a name.
     std::snprintf(buf, sizeof buf, "noise_%s_%.4f", region_name(region), amplitude);
-  else
+    for (int digits = 1; digits <= 17 && std::strtod(std::strrchr(buf, '_') + 1, nullptr) != amplitude; ++digits)
+      std::snprintf(buf, sizeof buf, "noise_%s_%.*g", region_name(region), digits, amplitude);
+  } else
     std::snprintf(buf, sizeof buf, "taubin_%s_%d", region_name(region), iterations);
   return buf;
 }

@@ -182,6 +182,19 @@ TEST_CASE("the seed corpus: 21 versions, 12 noise and 9 smoothing, distinct name
   CHECK_THROWS_AS(parse_region("bumpy"), Error);
 }
 
+TEST_CASE("a noise version's name gives its amplitude exactly: four decimals where they do, else its shortest form") {
+  auto name = [](double a) { return Distortion{Distortion::Kind::noise, Region::all, a, 0}.name(); };
+  CHECK(name(0.003) == "noise_all_0.0030");
+  CHECK(name(0.0) == "noise_all_0.0000");
+  CHECK(name(0.25) == "noise_all_0.2500");
+  // Below four decimals the names were all "0.0000", and 0.00125 was "0.0013".
+  CHECK(name(1e-5) == "noise_all_1e-05");
+  CHECK(name(2e-5) == "noise_all_2e-05");
+  CHECK(name(0.00125) == "noise_all_0.00125");
+  CHECK(name(0.1 + 0.2) == "noise_all_0.30000000000000004");
+  CHECK(Distortion{Distortion::Kind::taubin, Region::rough, 0.0, 7}.name() == "taubin_rough_7");
+}
+
 TEST_CASE("msdm distort writes the versions and a manifest, identically on a second run") {
   const std::string dir = test::temp_path("distort_cli");
   fs::remove_all(dir);
@@ -213,6 +226,23 @@ TEST_CASE("msdm distort writes the versions and a manifest, identically on a sec
   // One version on a region.
   REQUIRE(test::run_tool("distort \"" + in + "\" \"" + dir + "/c\" --noise 0.002 --region rough --json", &out, &err) == 0);
   CHECK(nlohmann::json::parse(out)["versions"][0]["region"] == "rough");
+  const int all = int(load_mesh(in).n_vertices());
+  const int rough = int(nlohmann::json::parse(out)["versions"][0]["moved_vertices"]);
+  CHECK(rough > 0);
+  CHECK(rough < all);
+  // The vertices counted as moved are those whose position changed: none for
+  // an amplitude or an iteration count of 0 (they were counted as all).
+  for (const char* args : {"--noise 0", "--taubin 0", "--noise 0.001"}) {
+    CAPTURE(args);
+    REQUIRE(test::run_tool("distort \"" + in + "\" \"" + dir + "/z\" " + args + " --json", &out, &err) == 0);
+    const auto v = nlohmann::json::parse(out)["versions"][0];
+    const Mesh written = load_mesh(dir + "/z/" + std::string(v["test"]));
+    const Mesh original = load_mesh(in);
+    int changed = 0;
+    for (auto x : original.vertices()) changed += written.point(x) != original.point(x);
+    CHECK(int(v["moved_vertices"]) == changed);
+    CHECK(changed == (std::string(args) == "--noise 0.001" ? all : 0));
+  }
   // Usage errors (2), bad input (1).
   CHECK(test::run_tool("distort \"" + in + "\" \"" + dir + "/d\" --noise 0.01 --taubin 3", &out, &err) == 2);
   CHECK(test::run_tool("distort \"" + in + "\" \"" + dir + "/d\"", &out, &err) == 2);

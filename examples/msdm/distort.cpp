@@ -106,11 +106,10 @@ int run_distort(const DistortCli& o) {
     const std::string path = (out / file).string();
     ensure_not_input(path, {o.input});
     save_mesh(path, m);
-    std::size_t moved = input.n_vertices();
-    if (mask) {
-      moved = 0;
-      for (char c : *mask) moved += c != 0;
-    }
+    // Vertices whose position changed (not those the region offers: noise of
+    // amplitude 0, or smoothing where the surface is already flat, moves none).
+    std::size_t moved = 0;
+    for (auto v : input.vertices()) moved += m.point(v) != input.point(v);
     written.push_back({d, file, moved});
   }
   std::string csv = "reference,test,group,mos,kind,region,strength\n";
