@@ -71,7 +71,7 @@ NormBins norm_bins(const Mesh& mesh, std::size_t bins) {
   const std::size_t n = mesh.n_vertices();
   if (bins == 0) throw Error("watermark: the number of bits must be at least 1");
   if (n < min_vertices_per_bin * bins)
-    throw Error("watermark: " + std::to_string(bins) + " bits need at least " +
+    throw Error("watermark: " + std::to_string(bins) + (bins == 1 ? " bit needs" : " bits need") + " at least " +
                 std::to_string(min_vertices_per_bin * bins) + " vertices (" + std::to_string(min_vertices_per_bin) +
                 " per bin); the mesh has " + std::to_string(n));
   NormBins b;

@@ -86,6 +86,19 @@ TEST_CASE("norm bins: norms from the vertex mean, equal-width bins, normalised b
   CHECK(total == m.n_vertices());
   CHECK_THROWS_AS(norm_bins(m, m.n_vertices() / min_vertices_per_bin + 1), Error);
   CHECK_THROWS_AS(norm_bins(test::make_sphere(1.0, 3), 8), Error);  // every norm equal
+  // The refusal counts in the singular and the plural.
+  Mesh tetra;
+  std::vector<Mesh::VertexHandle> v;
+  for (const Mesh::Point& p : {Mesh::Point(0, 0, 0), Mesh::Point(1, 0, 0), Mesh::Point(0, 1, 0), Mesh::Point(0, 0, 1)})
+    v.push_back(tetra.add_vertex(p));
+  tetra.add_face(v[0], v[2], v[1]);
+  tetra.add_face(v[0], v[1], v[3]);
+  tetra.add_face(v[1], v[2], v[3]);
+  tetra.add_face(v[0], v[3], v[2]);
+  CHECK_THROWS_WITH_AS(norm_bins(tetra, 1), "watermark: 1 bit needs at least 5 vertices (5 per bin); the mesh has 4",
+                       Error);
+  CHECK_THROWS_WITH_AS(norm_bins(tetra, 2), "watermark: 2 bits need at least 10 vertices (5 per bin); the mesh has 4",
+                       Error);
 }
 
 TEST_CASE("embedding: every bin mean reaches 1/2 +/- alpha and the payload decodes exactly") {
