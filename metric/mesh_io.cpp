@@ -239,9 +239,12 @@ std::string_view strip_comment(std::string_view line) {
   return hash == std::string_view::npos ? line : line.substr(0, hash);
 }
 
-/// The whole token as a double, parsed like CGAL does (C library, C locale).
+/// The whole token as a double, as CGAL reads it (C locale).
 bool parse_number(std::string_view token, double& value) {
   if (token.empty() || token.size() > 400) return false;
+  // strtod also reads hexadecimal ("0x1p0" is 1), which CGAL's stream input
+  // reads as the 0 before the 'x': refused, not read as another number.
+  if (token.find_first_of("xX") != std::string_view::npos) return false;
   const std::string s(token);
   char* end = nullptr;
   value = std::strtod(s.c_str(), &end);
@@ -999,15 +1002,50 @@ struct ObjScan {
   std::vector<std::size_t> sizes;    // corners of each face
 };
 
-/// Checks the 'v' and 'f' lines and resolves the face indices, to hold CGAL's
-/// result against (CGAL lets index 0 and one past the last vertex through).
+/// An OBJ file's statements: '#' starts a comment that runs to the end of its
+/// line (also after a statement: "f 1 2 3 # lid"), and a line that ends in a
+/// backslash goes on on the next line (the OBJ specification's continuation).
+class ObjStatements {
+ public:
+  explicit ObjStatements(std::string_view text) : c_(text, 0) {}
+  bool at_end() const { return c_.at_end(); }
+  /// The next statement; `line` gets the number (from 1) of its first line.
+  std::string_view next(std::size_t& line) {
+    line = ++line_;
+    std::string_view l = strip_comment(c_.line());
+    if (!continues(l)) return l;
+    joined_.clear();
+    for (;;) {
+      const bool more = continues(l);
+      joined_.append(l.data(), more ? l.find_last_not_of(" \t\r\v\f") : l.size());
+      if (!more || c_.at_end()) break;
+      joined_ += ' ';
+      ++line_;
+      l = strip_comment(c_.line());
+    }
+    return joined_;
+  }
+
+ private:
+  static bool continues(std::string_view l) {
+    const std::size_t last = l.find_last_not_of(" \t\r\v\f");
+    return last != std::string_view::npos && l[last] == '\\';
+  }
+  TextCursor c_;
+  std::size_t line_ = 0;
+  std::string joined_;
+};
+
+/// Checks the 'v' and 'f' statements and resolves the face indices, to hold
+/// CGAL's result against (CGAL lets index 0 and one past the last vertex
+/// through).
 ObjScan scan_obj(const std::string& path, const std::string& text) {
   ObjScan scan;
-  TextCursor c(text, 0);
+  ObjStatements statements(text);
   std::vector<std::string_view> words;
-  std::vector<std::int64_t> raw;
-  for (std::size_t line_number = 1; !c.at_end(); ++line_number) {
-    split_words(c.line(), words);
+  while (!statements.at_end()) {
+    std::size_t line_number = 0;
+    split_words(statements.next(line_number), words);
     if (words.empty()) continue;
     if (words[0] == "v") {
       if (words.size() < 4)
@@ -1063,18 +1101,20 @@ Soup load_obj(const std::string& path, std::string& text) {
   const ObjScan scan = scan_obj(path, text);
   if (scan.vertices == 0) fail(path, "has no vertices");
   if (scan.sizes.empty()) fail(path, "has no faces");
-  // CGAL gets the 'v' and 'f' lines only: it refuses the whole file on a
-  // statement it does not know (such as 'l' polylines), and everything else is
-  // ignored anyway. Tabs become spaces: CGAL 5.5 skips to the next space after
-  // each face index, so with tabs between indices (as in MEPP2's
-  // bimba_deformed.obj) it would keep only the first one.
+  // CGAL gets the 'v' and 'f' statements only, one per line and without
+  // comments: it refuses the whole file on a statement it does not know (such
+  // as 'l' polylines), and everything else is ignored anyway. Tabs become
+  // spaces: CGAL 5.5 skips to the next space after each face index, so with
+  // tabs between indices (as in MEPP2's bimba_deformed.obj) it would keep only
+  // the first one.
   std::string statements;
   statements.reserve(text.size());
   {
-    TextCursor c(text, 0);
+    ObjStatements c(text);
     std::vector<std::string_view> words;
     while (!c.at_end()) {
-      const std::string_view line = c.line();
+      std::size_t line_number = 0;
+      const std::string_view line = c.next(line_number);
       split_words(line, words);
       if (words.empty() || (words[0] != "v" && words[0] != "f")) continue;
       statements.append(line.data(), line.size());

@@ -536,6 +536,53 @@ TEST_CASE("OBJ with normals, texture coordinates, groups, polylines, tabs and ne
   CHECK(corners(mesh, 3) == std::array<int, 3>{0, 3, 2});  // tab-separated (CGAL alone keeps only "1")
 }
 
+TEST_CASE("OBJ: comments after a statement, and statements continued on the next line with a backslash") {
+  // Before: "f 1 2 4 # side" was refused ("'#' is not a vertex index"), and a
+  // face continued with '\' too ("'\' is not a vertex index").
+  const std::string plain = test::temp_path("io_obj_plain.obj"), rich = test::temp_path("io_obj_comments.obj");
+  write_file(plain, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n");
+  write_file(rich,
+             "v 0 0 0 # origin\nv 1 0 0#x\nv 0 \\\n 1 0\nv 0 0 1\n"
+             "f 1 3 2 # base\nf 1 2 \\\r\n4\nf 2 \\  \n3 \\\n4\n# a comment ending in a backslash \\\nf 1 4 3\n");
+  const Mesh a = load_mesh(plain), b = load_mesh(rich);
+  REQUIRE(b.n_vertices() == 4);
+  REQUIRE(b.n_faces() == 4);
+  for (int f = 0; f < 4; ++f) CHECK(corners(b, f) == corners(a, f));
+  for (auto v : a.vertices()) CHECK(b.point(v) == a.point(v));
+  // Line numbers in messages are those of the statement's first line.
+  const std::string bad = test::temp_path("io_obj_continued_bad.obj");
+  write_file(bad, "v 0 0 0\nv 1 0 \\\n0\nv 0 1 0\nf 1 2 \\\n3 x\n");
+  try {
+    load_mesh(bad);
+    FAIL("loaded");
+  } catch (const Error& e) {
+    CHECK(std::string(e.what()).find("face 0 (line 5): 'x' is not a vertex index") != std::string::npos);
+  }
+}
+
+TEST_CASE("hexadecimal numbers are refused, not read as the 0 before their 'x'") {
+  // strtod reads "0x1p0" as 1, CGAL's stream input as 0: the OBJ below
+  // loaded with its last vertex at the origin ("1 vertex at the position of
+  // an earlier vertex").
+  const std::string dir = fresh_dir("io_hex");
+  const std::string body = "0 0 0\n1 0 0\n0 1 0\n0 0 0x1p0\n";
+  write_file(dir + "/h.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 0x1p0\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n");
+  write_file(dir + "/h.off", "OFF\n4 4 0\n" + body + "3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n");
+  write_file(dir + "/h.ply", ply_ascii_header(4, 4) + body + "3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n");
+  write_file(dir + "/f.off", "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 0x2\n");
+  for (const char* name : {"/h.obj", "/h.off", "/h.ply", "/f.off"}) {
+    CAPTURE(name);
+    try {
+      load_mesh(dir + name);
+      FAIL("loaded");
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      CHECK(m.find(std::string(name) == "/f.off" ? "'0x2' is not a vertex index" : "'0x1p0' is not a number") !=
+            std::string::npos);
+    }
+  }
+}
+
 // ---------------------------------------------------------------- repairs and counts
 
 TEST_CASE("polygons are fan-triangulated, counted, and keep their geometry") {
