@@ -686,6 +686,7 @@ struct PlyProperty {
   PlyType type = PlyType::f32;  // of the value, or of the list entries
   bool list = false;
   PlyType count_type = PlyType::u8;
+  std::size_t line_begin = 0, line_end = 0;  // its header line in the file (without the '\n')
 };
 
 struct PlyElement {
@@ -708,6 +709,14 @@ struct PlyLayout {
   std::uint64_t vertices = 0;
   std::uint64_t faces = 0;
   bool strips = false;  // a tristrips element with a vertex_indices list of int
+  /// The face element's index list when its entries are narrower than int
+  /// (char, uchar, short, ushort), which CGAL does not read: load_ply widens
+  /// them to int before CGAL parses the file. Indices into `elements` and its
+  /// properties (-1: none).
+  int narrow_element = -1, narrow_property = -1;
+  const PlyProperty* narrow_indices() const {
+    return narrow_element < 0 ? nullptr : &elements[narrow_element].properties[narrow_property];
+  }
 };
 
 bool is_vertex_element(const std::string& n) { return n == "vertex" || n == "vertices"; }
@@ -727,7 +736,9 @@ PlyLayout parse_ply_header(const std::string& path, const std::string& text) {
   std::vector<std::string_view> words;
   bool ended = false;
   for (std::size_t line_number = 1; !c.at_end(); ++line_number) {
-    split_words(c.line(), words);
+    const std::size_t line_begin = c.pos();
+    const std::string_view line = c.line();
+    split_words(line, words);
     const std::string where = " (header line " + std::to_string(line_number) + ")";
     if (line_number == 1) {
       if (words.empty() || words[0] != "ply") fail(path, "does not start with 'ply'");
@@ -761,6 +772,8 @@ PlyLayout parse_ply_header(const std::string& path, const std::string& text) {
     } else if (keyword == "property") {
       if (layout.elements.empty()) fail(path, "PLY property declared before any element" + where);
       PlyProperty p;
+      p.line_begin = line_begin;
+      p.line_end = line_begin + line.size();
       if (words.size() >= 2 && words[1] == "list") {
         if (words.size() < 5) fail(path, "bad PLY list property line" + where);
         const auto count_type = ply_type(words[2]);
@@ -821,11 +834,18 @@ PlyLayout parse_ply_header(const std::string& path, const std::string& text) {
   layout.vertices = vertex->count;
   if (face) {
     bool indices = false;
+    const PlyProperty* narrow = nullptr;
     for (const char* n : {"vertex_indices", "vertex_index"}) {
       const PlyProperty* p = face->find(n);
       if (p && p->list && (p->type == PlyType::i32 || p->type == PlyType::u32)) indices = true;
+      if (p && p->list && ply_is_integer(p->type) && ply_size(p->type) < 4 && !narrow) narrow = p;
     }
-    if (!indices) fail(path, "the PLY face element has no vertex_indices list of int or uint");
+    if (!indices && narrow) {
+      indices = true;
+      layout.narrow_element = int(face - layout.elements.data());
+      layout.narrow_property = int(narrow - face->properties.data());
+    }
+    if (!indices) fail(path, "the PLY face element has no vertex_indices list of integers");
     layout.faces = face->count;
   }
   if (strips) {
@@ -843,11 +863,27 @@ std::string ply_truncated(const PlyElement& e, std::uint64_t item) {
 }
 
 /// The body checks below also collect the tristrips' indices into `strips`
-/// (-1 ends a strip), converted to int64.
+/// (-1 ends a strip), converted to int64. With `widened`, the binary check
+/// also writes there the body with the face indices of layout.narrow_indices
+/// as 4-byte integers (sign-extended from signed types), in the file's byte
+/// order.
 void check_ply_binary_body(const std::string& path, const std::string& data, const PlyLayout& layout,
-                           std::vector<std::int64_t>& strips) {
+                           std::vector<std::int64_t>& strips, std::string* widened) {
   std::size_t pos = layout.body;
   const bool big = layout.format == PlyFormat::big_endian;
+  std::size_t copied = pos;  // data before this is in `widened`
+  auto widen = [&](const PlyProperty& p, std::int64_t n) {
+    const std::size_t size = ply_size(p.type);
+    widened->append(data, copied, pos - copied);
+    for (std::int64_t k = 0; k < n; ++k) {
+      const std::size_t at = pos + std::size_t(k) * size;
+      std::uint32_t u = 0;
+      for (std::size_t i = 0; i < size; ++i) u = (u << 8) | static_cast<unsigned char>(data[at + (big ? i : size - 1 - i)]);
+      if (ply_is_signed(p.type) && (u >> (8 * size - 1)) != 0) u |= ~std::uint32_t(0) << (8 * size);
+      for (std::size_t i = 0; i < 4; ++i) widened->push_back(char(u >> (8 * (big ? 3 - i : i)) & 0xffu));
+    }
+    copied = pos + std::size_t(n) * size;
+  };
   auto read_count = [&](PlyType t) -> std::int64_t {
     const std::size_t n = ply_size(t);
     std::uint64_t u = 0;
@@ -884,6 +920,7 @@ void check_ply_binary_body(const std::string& path, const std::string& data, con
         const std::int64_t n = read_count(p.count_type);
         if (n < 0) fail(path, "PLY element '" + e.name + "' item " + std::to_string(j) + ": negative list length");
         if (static_cast<std::uint64_t>(n) > (data.size() - pos) / ply_size(p.type)) fail(path, ply_truncated(e, j));
+        if (widened && &p == layout.narrow_indices()) widen(p, n);
         if (is_strip_list(e, p)) {
           for (std::int64_t k = 0; k < n; ++k) {
             std::uint64_t u = 0;
@@ -898,6 +935,7 @@ void check_ply_binary_body(const std::string& path, const std::string& data, con
     }
   }
   if (!all_space(std::string_view(data).substr(pos))) fail(path, "holds more data than its PLY header declares");
+  if (widened) widened->append(data, copied, std::string::npos);
 }
 
 void check_ply_ascii_body(const std::string& path, const std::string& text, const PlyLayout& layout,
@@ -966,10 +1004,25 @@ void decode_strips(const std::string& path, const std::vector<std::int64_t>& str
 Soup load_ply(const std::string& path, std::string& data) {
   const PlyLayout layout = parse_ply_header(path, data);
   std::vector<std::int64_t> strips;
-  if (layout.format == PlyFormat::ascii)
+  if (layout.format == PlyFormat::ascii) {
     check_ply_ascii_body(path, data, layout, strips);
-  else
-    check_ply_binary_body(path, data, layout, strips);
+  } else {
+    std::string body;
+    check_ply_binary_body(path, data, layout, strips, layout.narrow_indices() ? &body : nullptr);
+    if (layout.narrow_indices()) data.replace(layout.body, std::string::npos, body);
+  }
+  if (const PlyProperty* p = layout.narrow_indices()) {
+    // Face indices of char, uchar, short or ushort (at most 65,536 vertices,
+    // so a small file): CGAL reads int and uint lists only, so the list is
+    // declared as such; a binary body was widened above, an ASCII one reads
+    // the same.
+    const std::string_view old_line(data.data() + p->line_begin, p->line_end - p->line_begin);
+    std::vector<std::string_view> words;
+    split_words(old_line, words);
+    const std::string line = "property list " + std::string(words[2]) + (ply_is_signed(p->type) ? " int " : " uint ") +
+                             std::string(words[4]);
+    data.replace(p->line_begin, p->line_end - p->line_begin, line);
+  }
   if (layout.vertices == 0) fail(path, "has no vertices");
   if (layout.faces == 0 && strips.empty()) fail(path, "has no faces");
   Soup soup;

@@ -371,6 +371,72 @@ TEST_CASE("PLY triangle strips (tristrips) read as their triangles, in ASCII and
   CHECK(load_error(dir + "/short.ply").find("its triangle strips hold no triangle") != std::string::npos);
 }
 
+TEST_CASE("PLY face indices of char, uchar, short and ushort read like int, in ASCII and binary") {
+  // CGAL reads int and uint index lists only: these were refused ("no
+  // vertex_indices list of int or uint"). A face property after the list
+  // checks that the widened body keeps the rest of each item.
+  const std::string dir = fresh_dir("io_ply_narrow");
+  const std::array<std::array<int, 3>, 4> faces = {{{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}}};
+  const std::vector<std::array<float, 3>> points = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  auto bytes = [](std::uint64_t u, std::size_t size, bool big) {
+    std::string b(size, '\0');
+    for (std::size_t k = 0; k < size; ++k) b[k] = char((u >> (8 * (big ? size - 1 - k : k))) & 0xff);
+    return b;
+  };
+  const struct {
+    const char* name;
+    std::size_t size;
+  } types[] = {{"char", 1}, {"uchar", 1}, {"int8", 1}, {"short", 2}, {"ushort", 2}, {"uint16", 2}};
+  for (const auto& t : types)
+    for (const char* format : {"ascii", "binary_little_endian", "binary_big_endian"}) {
+      const bool ascii = std::string(format) == "ascii", big = std::string(format) == "binary_big_endian";
+      const std::string name = std::string(t.name) + "_" + format + ".ply";
+      CAPTURE(name);
+      std::string f = std::string("ply\nformat ") + format + " 1.0\nelement vertex 4\nproperty float x\n"
+                      "property float y\nproperty float z\nelement face 4\nproperty list ushort " + t.name +
+                      " vertex_indices\nproperty uchar red\nend_header\n";
+      for (const auto& p : points)
+        for (const float x : p) {
+          if (ascii) {
+            f += std::to_string(x) + " ";
+          } else {
+            std::uint32_t u = 0;
+            std::memcpy(&u, &x, 4);
+            f += bytes(u, 4, big);
+          }
+        }
+      for (const auto& face : faces) {
+        f += ascii ? "3" : bytes(3, 2, big);
+        for (const int i : face) f += ascii ? " " + std::to_string(i) : bytes(std::uint64_t(i), t.size, big);
+        f += ascii ? " 200\n" : bytes(200, 1, big);
+      }
+      write_file(dir + "/" + name, f);
+      LoadReport report;
+      const Mesh mesh = load_mesh(dir + "/" + name, &report);
+      REQUIRE(mesh.n_vertices() == 4);
+      REQUIRE(mesh.n_faces() == 4);
+      for (int k = 0; k < 4; ++k) CHECK(corners(mesh, k) == faces[k]);
+      for (auto v : mesh.vertices())
+        for (int c = 0; c < 3; ++c) CHECK(mesh.point(v)[c] == double(points[v.idx()][c]));
+      CHECK(report.notes().empty());
+    }
+  // A signed index keeps its sign (-1 is no vertex), an unsigned one its value.
+  for (const auto& [type, value, says] :
+       {std::tuple{"char", std::uint64_t(0xff), "refers to vertex -1,"},
+        std::tuple{"ushort", std::uint64_t(0xffff), "refers to vertex 65535,"}}) {
+    CAPTURE(type);
+    std::string f = std::string("ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\n"
+                                "property float y\nproperty float z\nelement face 1\nproperty list uchar ") +
+                    type + " vertex_indices\nend_header\n" + std::string(48, '\0') + bytes(3, 1, false) +
+                    bytes(0, std::strcmp(type, "char") == 0 ? 1 : 2, false) +
+                    bytes(1, std::strcmp(type, "char") == 0 ? 1 : 2, false) +
+                    bytes(value, std::strcmp(type, "char") == 0 ? 1 : 2, false);
+    write_file(dir + "/bad.ply", f);
+    const std::string what = load_error(dir + "/bad.ply");
+    CHECK(what.find(says) != std::string::npos);
+  }
+}
+
 TEST_CASE("an OFF counts line without the edge count reads as with 0, where the file reads no other way") {
   // "4 4" alone: the edge count was taken from the first vertex line, and the
   // file refused as "vertex 0 has 2 numbers". MeshLab reads it.
