@@ -2046,6 +2046,26 @@ std::vector<std::string> LoadReport::notes() const {
   return lines;
 }
 
+/// Classic Mac OS line ends: a text with '\r' and no '\n' has its '\r' read
+/// as '\n' (such a file read as one line: "has no faces", or "truncated"). In
+/// a binary PLY or OFF only the header is text; a binary STL has none. The
+/// length does not change, so offsets into the data stay.
+void read_mac_line_ends(Format format, std::string& data) {
+  std::size_t end = data.size();
+  if (format == Format::stl && binary_stl_layout(data)) return;
+  if (format == Format::ply) {
+    const std::size_t h = data.find("end_header");
+    if (h != std::string::npos && data.substr(0, h).find("format binary") != std::string::npos) end = h + 11;
+  } else if (format == Format::off) {
+    const std::size_t b = data.substr(0, 64).find("BINARY");
+    if (b != std::string::npos) end = b + 7;
+  }
+  end = std::min(end, data.size());
+  const std::string_view text(data.data(), end);
+  if (text.find('\n') != std::string_view::npos || text.find('\r') == std::string_view::npos) return;
+  std::replace(data.begin(), data.begin() + std::ptrdiff_t(end), '\r', '\n');
+}
+
 Mesh load_mesh(const std::string& path, LoadReport* report, const LoadOptions& options) {
   const Format format = known_format(path);
   std::string data = read_whole_file(path);
@@ -2054,6 +2074,7 @@ Mesh load_mesh(const std::string& path, LoadReport* report, const LoadOptions& o
   // A binary STL's header is arbitrary bytes: left alone.
   if (data.compare(0, 3, "\xEF\xBB\xBF") == 0 && !(format == Format::stl && binary_stl_layout(data)))
     data.erase(0, 3);
+  read_mac_line_ends(format, data);
   if (all_space(data)) fail(path, "is empty");
   Soup soup;
   switch (format) {

@@ -437,6 +437,64 @@ TEST_CASE("PLY face indices of char, uchar, short and ushort read like int, in A
   }
 }
 
+TEST_CASE("classic Mac OS line ends (a lone '\\r') read as line ends, and a binary body is left as it is") {
+  // Such files read as one line: "has no faces" (OBJ), "truncated" (OFF, PLY).
+  const std::string dir = fresh_dir("io_mac_line_ends");
+  auto mac = [](std::string text) {
+    std::replace(text.begin(), text.end(), '\n', '\r');
+    return text;
+  };
+  const std::string body = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n";
+  const std::string faces = "3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n";
+  const std::vector<std::pair<std::string, std::string>> text_files = {
+      {"t.obj", "# tetrahedron\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n"},
+      {"t.off", "OFF\n# tetrahedron\n4 4 0\n" + body + faces},
+      {"t.ply", ply_ascii_header(4, 4) + body + faces},
+      {"t.stl", "solid t\nfacet normal 0 0 -1\nouter loop\nvertex 0 0 0\nvertex 0 1 0\nvertex 1 0 0\nendloop\nendfacet\n"
+                "facet normal 0 -1 0\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 0 1\nendloop\nendfacet\n"
+                "facet normal 1 1 1\nouter loop\nvertex 1 0 0\nvertex 0 1 0\nvertex 0 0 1\nendloop\nendfacet\n"
+                "facet normal -1 0 0\nouter loop\nvertex 0 0 0\nvertex 0 0 1\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n"}};
+  for (const auto& [name, text] : text_files) {
+    CAPTURE(name);
+    write_file(dir + "/lf_" + name, text);
+    write_file(dir + "/cr_" + name, mac(text));
+    const Mesh a = load_mesh(dir + "/lf_" + name), b = load_mesh(dir + "/cr_" + name);
+    REQUIRE(b.n_vertices() == a.n_vertices());
+    REQUIRE(b.n_faces() == 4);
+    for (int f = 0; f < 4; ++f) CHECK(corners(b, f) == corners(a, f));
+    for (auto v : a.vertices()) CHECK(b.point(v) == a.point(v));
+  }
+  // Binary PLY and OFF with a Mac header: a coordinate whose bytes hold 0x0d
+  // (the float 0x3f80000d) must stay as written.
+  float odd = 0;
+  const std::uint32_t odd_bits = 0x3f80000du;
+  std::memcpy(&odd, &odd_bits, 4);
+  std::string ply = mac("ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                        "property float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n");
+  std::string off = mac("OFF BINARY\n") + be32(4) + be32(4) + be32(0);
+  const float p[4][3] = {{0, 0, 0}, {odd, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  const int f[4][3] = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}};
+  for (const auto& q : p)
+    for (const float x : q) {
+      std::uint32_t u = 0;
+      std::memcpy(&u, &x, 4);
+      ply += le32(u);
+      off += be_float(x);
+    }
+  for (const auto& t : f) {
+    ply += std::string(1, '\3') + le32(std::uint32_t(t[0])) + le32(std::uint32_t(t[1])) + le32(std::uint32_t(t[2]));
+    off += be32(3) + be32(t[0]) + be32(t[1]) + be32(t[2]) + be32(0);
+  }
+  for (const auto& [name, bytes] : {std::pair{"/b.ply", ply}, std::pair{"/b.off", off}}) {
+    CAPTURE(name);
+    write_file(dir + name, bytes);
+    const Mesh mesh = load_mesh(dir + name);
+    REQUIRE(mesh.n_faces() == 4);
+    CHECK(mesh.point(Mesh::VertexHandle(1))[0] == double(odd));
+    for (int k = 0; k < 4; ++k) CHECK(corners(mesh, k) == std::array<int, 3>{f[k][0], f[k][1], f[k][2]});
+  }
+}
+
 TEST_CASE("an OFF counts line without the edge count reads as with 0, where the file reads no other way") {
   // "4 4" alone: the edge count was taken from the first vertex line, and the
   // file refused as "vertex 0 has 2 numbers". MeshLab reads it.
