@@ -687,6 +687,10 @@ struct PlyProperty {
   bool list = false;
   PlyType count_type = PlyType::u8;
   std::size_t line_begin = 0, line_end = 0;  // its header line in the file (without the '\n')
+  /// The type CGAL is to read this property as, when CGAL does not read the
+  /// file's (integer coordinates, face indices narrower than int): load_ply
+  /// converts the values before CGAL parses the file.
+  std::optional<PlyType> read_as;
 };
 
 struct PlyElement {
@@ -697,6 +701,16 @@ struct PlyElement {
     for (const auto& p : properties)
       if (p.name == n) return &p;
     return nullptr;
+  }
+  PlyProperty* find(std::string_view n) {
+    for (auto& p : properties)
+      if (p.name == n) return &p;
+    return nullptr;
+  }
+  bool converted() const {
+    for (const auto& p : properties)
+      if (p.read_as) return true;
+    return false;
   }
 };
 
@@ -709,15 +723,23 @@ struct PlyLayout {
   std::uint64_t vertices = 0;
   std::uint64_t faces = 0;
   bool strips = false;  // a tristrips element with a vertex_indices list of int
-  /// The face element's index list when its entries are narrower than int
-  /// (char, uchar, short, ushort), which CGAL does not read: load_ply widens
-  /// them to int before CGAL parses the file. Indices into `elements` and its
-  /// properties (-1: none).
-  int narrow_element = -1, narrow_property = -1;
-  const PlyProperty* narrow_indices() const {
-    return narrow_element < 0 ? nullptr : &elements[narrow_element].properties[narrow_property];
-  }
+  bool converted = false;  // some property has read_as
 };
+
+/// The name CGAL knows a type by.
+const char* ply_type_name(PlyType t) {
+  switch (t) {
+    case PlyType::i8: return "char";
+    case PlyType::u8: return "uchar";
+    case PlyType::i16: return "short";
+    case PlyType::u16: return "ushort";
+    case PlyType::i32: return "int";
+    case PlyType::u32: return "uint";
+    case PlyType::f32: return "float";
+    case PlyType::f64: return "double";
+  }
+  return "";
+}
 
 bool is_vertex_element(const std::string& n) { return n == "vertex" || n == "vertices"; }
 bool is_face_element(const std::string& n) { return n == "face" || n == "faces"; }
@@ -799,10 +821,10 @@ PlyLayout parse_ply_header(const std::string& path, const std::string& text) {
   if (!ended) fail(path, "truncated: the PLY header has no end_header");
   layout.body = c.pos();
 
-  const PlyElement* vertex = nullptr;
-  const PlyElement* face = nullptr;
-  const PlyElement* strips = nullptr;
-  for (const auto& e : layout.elements) {
+  PlyElement* vertex = nullptr;
+  PlyElement* face = nullptr;
+  PlyElement* strips = nullptr;
+  for (auto& e : layout.elements) {
     if (is_strip_element(e.name)) {
       if (strips) fail(path, "holds more than one PLY tristrips element");
       strips = &e;
@@ -825,29 +847,30 @@ PlyLayout parse_ply_header(const std::string& path, const std::string& text) {
   }
   if (!vertex) fail(path, "has no PLY vertex element");
   for (const char* n : {"x", "y", "z"}) {
-    const PlyProperty* p = vertex->find(n);
+    PlyProperty* p = vertex->find(n);
     if (!p) fail(path, std::string("the PLY vertex element has no '") + n + "' property");
-    // CGAL reads coordinates as float or double only (and crashes on others).
-    if (p->list || ply_is_integer(p->type))
-      fail(path, std::string("PLY vertex property '") + n + "' is not float or double");
+    if (p->list) fail(path, std::string("PLY vertex property '") + n + "' is a list, not a number");
+    // CGAL reads coordinates as float or double only (and crashes on
+    // others): integers are read as double (exactly).
+    if (ply_is_integer(p->type)) p->read_as = PlyType::f64;
   }
   layout.vertices = vertex->count;
   if (face) {
-    bool indices = false;
-    const PlyProperty* narrow = nullptr;
+    PlyProperty* indices = nullptr;
+    PlyProperty* narrow = nullptr;
     for (const char* n : {"vertex_indices", "vertex_index"}) {
-      const PlyProperty* p = face->find(n);
-      if (p && p->list && (p->type == PlyType::i32 || p->type == PlyType::u32)) indices = true;
+      PlyProperty* p = face->find(n);
+      if (p && p->list && (p->type == PlyType::i32 || p->type == PlyType::u32) && !indices) indices = p;
       if (p && p->list && ply_is_integer(p->type) && ply_size(p->type) < 4 && !narrow) narrow = p;
     }
-    if (!indices && narrow) {
-      indices = true;
-      layout.narrow_element = int(face - layout.elements.data());
-      layout.narrow_property = int(narrow - face->properties.data());
-    }
-    if (!indices) fail(path, "the PLY face element has no vertex_indices list of integers");
+    // Indices of char, uchar, short or ushort (CGAL reads int and uint lists
+    // only) are read as int or uint.
+    if (!indices && narrow) narrow->read_as = ply_is_signed(narrow->type) ? PlyType::i32 : PlyType::u32;
+    if (!indices && !narrow) fail(path, "the PLY face element has no vertex_indices list of integers");
     layout.faces = face->count;
   }
+  for (const auto& e : layout.elements)
+    for (const auto& p : e.properties) layout.converted = layout.converted || p.read_as.has_value();
   if (strips) {
     const PlyProperty* p = strips->find("vertex_indices");
     if (!p || !p->list || !(p->type == PlyType::i32 || p->type == PlyType::u32))
@@ -863,26 +886,32 @@ std::string ply_truncated(const PlyElement& e, std::uint64_t item) {
 }
 
 /// The body checks below also collect the tristrips' indices into `strips`
-/// (-1 ends a strip), converted to int64. With `widened`, the binary check
-/// also writes there the body with the face indices of layout.narrow_indices
-/// as 4-byte integers (sign-extended from signed types), in the file's byte
-/// order.
+/// (-1 ends a strip), converted to int64. With `converted`, the binary check
+/// also writes there the body with every property that has a read_as type
+/// written as that type (integers to double, narrow integers to int or uint,
+/// sign-extended from signed types), in the file's byte order.
 void check_ply_binary_body(const std::string& path, const std::string& data, const PlyLayout& layout,
-                           std::vector<std::int64_t>& strips, std::string* widened) {
+                           std::vector<std::int64_t>& strips, std::string* converted) {
   std::size_t pos = layout.body;
   const bool big = layout.format == PlyFormat::big_endian;
-  std::size_t copied = pos;  // data before this is in `widened`
-  auto widen = [&](const PlyProperty& p, std::int64_t n) {
-    const std::size_t size = ply_size(p.type);
-    widened->append(data, copied, pos - copied);
-    for (std::int64_t k = 0; k < n; ++k) {
-      const std::size_t at = pos + std::size_t(k) * size;
-      std::uint32_t u = 0;
-      for (std::size_t i = 0; i < size; ++i) u = (u << 8) | static_cast<unsigned char>(data[at + (big ? i : size - 1 - i)]);
-      if (ply_is_signed(p.type) && (u >> (8 * size - 1)) != 0) u |= ~std::uint32_t(0) << (8 * size);
-      for (std::size_t i = 0; i < 4; ++i) widened->push_back(char(u >> (8 * (big ? 3 - i : i)) & 0xffu));
+  std::size_t copied = pos;  // data before this is in `converted`
+  // Writes the n values of property p at pos as p.read_as.
+  auto convert = [&](const PlyProperty& p, std::size_t n) {
+    const std::size_t size = ply_size(p.type), to = ply_size(*p.read_as);
+    converted->append(data, copied, pos - copied);
+    for (std::size_t k = 0; k < n; ++k) {
+      std::uint64_t u = 0;
+      for (std::size_t i = 0; i < size; ++i)
+        u = (u << 8) | static_cast<unsigned char>(data[pos + k * size + (big ? i : size - 1 - i)]);
+      const bool negative = ply_is_signed(p.type) && (u >> (8 * size - 1)) != 0;
+      if (negative) u |= ~std::uint64_t(0) << (8 * size);  // sign-extended
+      if (*p.read_as == PlyType::f64) {
+        const double d = negative ? double(std::int64_t(u)) : double(u);
+        std::memcpy(&u, &d, 8);
+      }
+      for (std::size_t i = 0; i < to; ++i) converted->push_back(char(u >> (8 * (big ? to - 1 - i : i)) & 0xffu));
     }
-    copied = pos + std::size_t(n) * size;
+    copied = pos + n * size;
   };
   auto read_count = [&](PlyType t) -> std::int64_t {
     const std::size_t n = ply_size(t);
@@ -896,7 +925,7 @@ void check_ply_binary_body(const std::string& path, const std::string& data, con
     return static_cast<std::int64_t>(u);
   };
   for (const auto& e : layout.elements) {
-    bool fixed = true;
+    bool fixed = !(converted && e.converted());
     std::size_t item_size = 0;
     for (const auto& p : e.properties) {
       fixed = fixed && !p.list;
@@ -913,6 +942,7 @@ void check_ply_binary_body(const std::string& path, const std::string& data, con
       for (const auto& p : e.properties) {
         if (!p.list) {
           if (data.size() - pos < ply_size(p.type)) fail(path, ply_truncated(e, j));
+          if (converted && p.read_as) convert(p, 1);
           pos += ply_size(p.type);
           continue;
         }
@@ -920,7 +950,7 @@ void check_ply_binary_body(const std::string& path, const std::string& data, con
         const std::int64_t n = read_count(p.count_type);
         if (n < 0) fail(path, "PLY element '" + e.name + "' item " + std::to_string(j) + ": negative list length");
         if (static_cast<std::uint64_t>(n) > (data.size() - pos) / ply_size(p.type)) fail(path, ply_truncated(e, j));
-        if (widened && &p == layout.narrow_indices()) widen(p, n);
+        if (converted && p.read_as) convert(p, std::size_t(n));
         if (is_strip_list(e, p)) {
           for (std::int64_t k = 0; k < n; ++k) {
             std::uint64_t u = 0;
@@ -935,7 +965,7 @@ void check_ply_binary_body(const std::string& path, const std::string& data, con
     }
   }
   if (!all_space(std::string_view(data).substr(pos))) fail(path, "holds more data than its PLY header declares");
-  if (widened) widened->append(data, copied, std::string::npos);
+  if (converted) converted->append(data, copied, std::string::npos);
 }
 
 void check_ply_ascii_body(const std::string& path, const std::string& text, const PlyLayout& layout,
@@ -1008,20 +1038,24 @@ Soup load_ply(const std::string& path, std::string& data) {
     check_ply_ascii_body(path, data, layout, strips);
   } else {
     std::string body;
-    check_ply_binary_body(path, data, layout, strips, layout.narrow_indices() ? &body : nullptr);
-    if (layout.narrow_indices()) data.replace(layout.body, std::string::npos, body);
+    check_ply_binary_body(path, data, layout, strips, layout.converted ? &body : nullptr);
+    if (layout.converted) data.replace(layout.body, std::string::npos, body);
   }
-  if (const PlyProperty* p = layout.narrow_indices()) {
-    // Face indices of char, uchar, short or ushort (at most 65,536 vertices,
-    // so a small file): CGAL reads int and uint lists only, so the list is
-    // declared as such; a binary body was widened above, an ASCII one reads
-    // the same.
-    const std::string_view old_line(data.data() + p->line_begin, p->line_end - p->line_begin);
-    std::vector<std::string_view> words;
-    split_words(old_line, words);
-    const std::string line = "property list " + std::string(words[2]) + (ply_is_signed(p->type) ? " int " : " uint ") +
-                             std::string(words[4]);
-    data.replace(p->line_begin, p->line_end - p->line_begin, line);
+  if (layout.converted) {
+    // The properties CGAL does not read are declared as the types they were
+    // converted to (a binary body, above; an ASCII one reads the same), from
+    // the last header line to the first so that the offsets stay valid.
+    std::vector<const PlyProperty*> lines;
+    for (const auto& e : layout.elements)
+      for (const auto& p : e.properties)
+        if (p.read_as) lines.push_back(&p);
+    for (auto it = lines.rbegin(); it != lines.rend(); ++it) {
+      const PlyProperty& p = **it;
+      const std::string line = p.list ? std::string("property list ") + ply_type_name(p.count_type) + " " +
+                                            ply_type_name(*p.read_as) + " " + p.name
+                                      : std::string("property ") + ply_type_name(*p.read_as) + " " + p.name;
+      data.replace(p.line_begin, p.line_end - p.line_begin, line);
+    }
   }
   if (layout.vertices == 0) fail(path, "has no vertices");
   if (layout.faces == 0 && strips.empty()) fail(path, "has no faces");

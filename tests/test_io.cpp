@@ -437,6 +437,61 @@ TEST_CASE("PLY face indices of char, uchar, short and ushort read like int, in A
   }
 }
 
+TEST_CASE("PLY integer coordinates read exactly, in ASCII and binary, every integer type") {
+  // CGAL reads float and double coordinates only (it crashed on others):
+  // such files were refused. Each type's extremes and a negative value, with
+  // a property between the coordinates that is not converted.
+  const std::string dir = fresh_dir("io_ply_int_coords");
+  auto bytes = [](std::uint64_t u, std::size_t size, bool big) {
+    std::string b(size, '\0');
+    for (std::size_t k = 0; k < size; ++k) b[k] = char((u >> (8 * (big ? size - 1 - k : k))) & 0xff);
+    return b;
+  };
+  const struct {
+    const char* name;
+    std::size_t size;
+    std::int64_t lo, hi;
+  } types[] = {{"char", 1, -128, 127},           {"uchar", 1, 0, 255},
+               {"short", 2, -32768, 32767},      {"uint16", 2, 0, 65535},
+               {"int", 4, -2147483648LL, 2147483647LL}, {"uint", 4, 0, 4294967295LL}};
+  for (const auto& t : types)
+    for (const char* format : {"ascii", "binary_little_endian", "binary_big_endian"}) {
+      const bool ascii = std::string(format) == "ascii", big = std::string(format) == "binary_big_endian";
+      const std::string name = std::string(t.name) + "_" + format + ".ply";
+      CAPTURE(name);
+      const std::int64_t mid = t.lo < 0 ? -1 : 1;
+      const std::vector<std::array<std::int64_t, 3>> p = {{t.lo, 0, 0}, {t.hi, 0, mid}, {0, t.hi, 0}, {0, mid, t.hi}};
+      std::string f = std::string("ply\nformat ") + format + " 1.0\nelement vertex 4\nproperty " + t.name +
+                      " x\nproperty " + t.name + " y\nproperty uchar flag\nproperty " + t.name +
+                      " z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n";
+      for (const auto& q : p) {
+        for (int c = 0; c < 3; ++c) {
+          if (c == 2) f += ascii ? "7 " : bytes(7, 1, big);
+          f += ascii ? std::to_string(q[c]) + " " : bytes(std::uint64_t(q[c]), t.size, big);
+        }
+        if (ascii) f += "\n";
+      }
+      const int faces[4][3] = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}};
+      for (const auto& face : faces) {
+        f += ascii ? "3" : bytes(3, 1, big);
+        for (const int i : face) f += ascii ? " " + std::to_string(i) : bytes(std::uint64_t(i), 4, big);
+        if (ascii) f += "\n";
+      }
+      write_file(dir + "/" + name, f);
+      const Mesh mesh = load_mesh(dir + "/" + name);
+      REQUIRE(mesh.n_vertices() == 4);
+      REQUIRE(mesh.n_faces() == 4);
+      for (auto v : mesh.vertices())
+        for (int c = 0; c < 3; ++c) CHECK(mesh.point(v)[c] == double(p[v.idx()][c]));
+      for (int k = 0; k < 4; ++k) CHECK(corners(mesh, k) == std::array<int, 3>{faces[k][0], faces[k][1], faces[k][2]});
+    }
+  // A list is no coordinate.
+  write_file(dir + "/list.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty list uchar float x\nproperty float y\n"
+                                "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                                "1 0 0 0\n1 1 0 0\n1 0 1 0\n3 0 1 2\n");
+  CHECK(load_error(dir + "/list.ply").find("PLY vertex property 'x' is a list, not a number") != std::string::npos);
+}
+
 TEST_CASE("classic Mac OS line ends (a lone '\\r') read as line ends, and a binary body is left as it is") {
   // Such files read as one line: "has no faces" (OBJ), "truncated" (OFF, PLY).
   const std::string dir = fresh_dir("io_mac_line_ends");
@@ -1536,9 +1591,6 @@ TEST_CASE("garbage bytes never crash and are refused with one line") {
       {"huge_element.ply",
        "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
        "property float z\nelement nothing 4000000000\nend_header\n"},
-      {"int_coords.ply",
-       "ply\nformat ascii 1.0\nelement vertex 3\nproperty int x\nproperty int y\nproperty int z\n"
-       "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"},
       {"early_property.ply", "ply\nformat ascii 1.0\nproperty float x\nelement vertex 1\nend_header\n0\n"},
       {"halfedge.ply",
        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
