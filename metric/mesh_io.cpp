@@ -971,6 +971,13 @@ void check_ply_binary_body(const std::string& path, const std::string& data, con
 void check_ply_ascii_body(const std::string& path, const std::string& text, const PlyLayout& layout,
                           std::vector<std::int64_t>& strips) {
   TextCursor c(text, layout.body);
+  // CGAL's stream input stops an integer at a '.' and then fails on the rest
+  // ("CGAL could not parse it"): said here, with the item.
+  auto integer = [&](const PlyElement& e, std::uint64_t j, std::string_view w) {
+    std::int64_t i = 0;
+    if (!parse_integer(w, i))
+      fail(path, "PLY element '" + e.name + "' item " + std::to_string(j) + ": " + shown(w) + " is not an integer");
+  };
   for (const auto& e : layout.elements) {
     const bool vertex = is_vertex_element(e.name);
     // Every item consumes at least one word, so this loop ends within the file.
@@ -984,6 +991,8 @@ void check_ply_ascii_body(const std::string& path, const std::string& text, cons
             if (!parse_number(w, d)) fail(path, "vertex " + std::to_string(j) + ": " + shown(w) + " is not a number");
             if (!std::isfinite(d))
               fail(path, "vertex " + std::to_string(j) + " has a non-finite coordinate " + shown(w));
+          } else if (ply_is_integer(p.type)) {
+            integer(e, j, w);
           }
           continue;
         }
@@ -999,6 +1008,8 @@ void check_ply_ascii_body(const std::string& path, const std::string& text, cons
             if (!parse_integer(v, i) || i < -1)
               fail(path, "PLY tristrips item " + std::to_string(j) + ": " + shown(v) + " is not a vertex index or -1");
             strips.push_back(i);
+          } else if (ply_is_integer(p.type)) {
+            integer(e, j, v);
           }
         }
       }

@@ -490,6 +490,17 @@ TEST_CASE("PLY integer coordinates read exactly, in ASCII and binary, every inte
                                 "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
                                 "1 0 0 0\n1 1 0 0\n1 0 1 0\n3 0 1 2\n");
   CHECK(load_error(dir + "/list.ply").find("PLY vertex property 'x' is a list, not a number") != std::string::npos);
+  // An integer property written as a decimal is refused with its item (it
+  // was "CGAL could not parse it as PLY").
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                           "property float z\nproperty uchar flag\nelement face 1\n"
+                           "property list uchar int vertex_indices\nend_header\n";
+  write_file(dir + "/decimal_index.ply", head + "0 0 0 1\n1 0 0 1\n0 1 0 1\n3 0 1.0 2\n");
+  CHECK(load_error(dir + "/decimal_index.ply").find("PLY element 'face' item 0: '1.0' is not an integer") !=
+        std::string::npos);
+  write_file(dir + "/decimal_flag.ply", head + "0 0 0 1\n1 0 0 1.5\n0 1 0 1\n3 0 1 2\n");
+  CHECK(load_error(dir + "/decimal_flag.ply").find("PLY element 'vertex' item 1: '1.5' is not an integer") !=
+        std::string::npos);
 }
 
 TEST_CASE("classic Mac OS line ends (a lone '\\r') read as line ends, and a binary body is left as it is") {
