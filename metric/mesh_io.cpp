@@ -1785,7 +1785,7 @@ std::size_t orientation_flips(const FlatSoup& soup, std::vector<char>& flip) {
 /// unless faces must be split).
 Mesh build_mesh(const std::string& path, FlatSoup soup, const BoundingBox& box, const LoadOptions& options,
                 LoadReport& report) {
-  const std::size_t file_vertices = soup.points.size();
+  std::size_t file_vertices = soup.points.size();  // the mesh's vertices before any split
   report.file_vertices = file_vertices;
   report.file_faces = soup.polygon_count();
   // Vertices at one position joined through seams: with `weld`, every face
@@ -1801,9 +1801,24 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, const BoundingBox& box, 
       joinable = count_not_own(seam);
     }
   }
+  const bool drop = options.weld && options.drop_welded && joinable > 0;
   if (options.weld && joinable > 0) {
     for (std::uint32_t& c : soup.corners) c = seam[c];
     report.welded_vertices = joinable;
+    if (drop) {
+      // The joined copies leave the vertex list; the others move up, in order.
+      std::vector<std::uint32_t> index(file_vertices);
+      std::size_t m = 0;
+      for (std::size_t i = 0; i < file_vertices; ++i)
+        if (seam[i] == i) {
+          index[i] = std::uint32_t(m);
+          soup.points[m++] = soup.points[i];
+        }
+      soup.points.resize(m);
+      for (std::uint32_t& c : soup.corners) c = index[c];
+      file_vertices = m;
+      report.welded_copies_removed = true;
+    }
   } else {
     report.seam_vertices = joinable;
   }
@@ -1907,7 +1922,7 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, const BoundingBox& box, 
   for (std::size_t i = 0; i < file_vertices; ++i) {
     const Mesh::VertexHandle vh(static_cast<int>(i));
     if (mesh.is_isolated(vh)) {
-      if (report.welded_vertices && seam[i] != i) continue;  // welded onto an earlier vertex
+      if (report.welded_vertices && !drop && seam[i] != i) continue;  // welded onto an earlier vertex
       ++report.isolated_vertices;
     } else {
       const Mesh::Point& q = mesh.point(vh);
@@ -2074,7 +2089,8 @@ std::vector<std::string> LoadReport::notes() const {
   }
   if (welded_vertices)
     lines.push_back("welded " + counted(welded_vertices, "vertex", "vertices") + " onto an earlier vertex across " +
-                    (welded_vertices == 1 ? "its seam" : "their seams") + " (kept in the vertex list, without faces)");
+                    (welded_vertices == 1 ? "its seam" : "their seams") +
+                    (welded_copies_removed ? " (removed from the vertex list)" : " (kept in the vertex list, without faces)"));
   if (welded_vertices && duplicate_positions > welded_vertices) {
     lines.push_back(counted(duplicate_positions - welded_vertices, "other vertex", "other vertices") +
                     " at the position of an earlier vertex, on no seam (kept)");

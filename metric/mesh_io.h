@@ -31,6 +31,7 @@ struct LoadReport {
   std::size_t duplicate_positions = 0;   ///< vertices at the position of an earlier vertex (kept)
   std::size_t seam_vertices = 0;         ///< of those, ones LoadOptions::weld would join onto an earlier one (seams)
   std::size_t welded_vertices = 0;       ///< with LoadOptions::weld: vertices whose faces went to an earlier one
+  bool welded_copies_removed = false;    ///< with LoadOptions::drop_welded: those vertices left the vertex list
   std::size_t degenerate_triangles = 0;  ///< zero-area triangles (kept)
 
   /// One human-readable line per non-zero count, e.g.
@@ -50,6 +51,11 @@ struct LoadOptions {
   /// list, in place, without faces (no window, left out of every mean). Off
   /// by default: SPEC keeps duplicates.
   bool weld = false;
+  /// With weld: the joined copies leave the vertex list (the vertices after
+  /// them move up, in order), for a result that is a new mesh rather than the
+  /// file's vertices moved (simplify). Vertex i is then the i-th vertex of
+  /// the file that was not joined onto another.
+  bool drop_welded = false;
 };
 
 /// Reads OFF, PLY (ASCII and binary), OBJ or STL, chosen by extension

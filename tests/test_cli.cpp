@@ -304,19 +304,29 @@ TEST_CASE("--weld joins a triangle soup's seams; without it the note names them"
                              "\" --key k --payload 1011 --strength 0.2 --metric msdm2 --weld --json",
                          &out) == 0);
   CHECK(json::parse(out)["value"].get<double>() > 0.05);
-  // simplify: a ratio is of the vertices left with faces, so the welded soup
-  // makes as many collapses as the mesh; the welded copies stay as faceless
-  // vertices, which an STL output could not hold: refused before any work.
+  // simplify: its output is a new mesh, so the joined copies are left out of
+  // it (they were kept as faceless vertices: the cow's soup simplified to 10 %
+  // gave 290 vertices with faces and 14,508 without). The welded soup is then
+  // the mesh, and makes as many collapses.
   const std::string a = test::temp_path("cli_weld_a.off"), b = test::temp_path("cli_weld_b.off");
   REQUIRE(test::run_tool("simplify \"" + ref + "\" \"" + a + "\" --target-ratio 0.5 --order quadric --json", &out) == 0);
   const json from_mesh = json::parse(out);
-  REQUIRE(test::run_tool("simplify \"" + soup + "\" \"" + b + "\" --target-ratio 0.5 --order quadric --weld --json", &out) ==
-          0);
+  REQUIRE(test::run_tool("simplify \"" + soup + "\" \"" + b + "\" --target-ratio 0.5 --order quadric --weld --json", &out,
+                         &err) == 0);
   const json from_soup = json::parse(out);
+  CHECK(err.find("(removed from the vertex list)") != std::string::npos);
+  CHECK(from_soup["vertices"]["input"] == from_mesh["vertices"]["input"]);
   CHECK(from_soup["collapses"] == from_mesh["collapses"]);
-  CHECK(from_soup["vertices"]["output"].get<std::size_t>() ==
-        from_mesh["vertices"]["output"].get<std::size_t>() + 3 * mesh.n_faces() - mesh.n_vertices());
-  CHECK(test::run_tool("simplify \"" + soup + "\" \"" + test::temp_path("cli_weld.stl") + "\" --target-ratio 0.5 --weld",
-                       &out, &err) == 1);
-  CHECK(err.find("isolated") != std::string::npos);
+  CHECK(from_soup["vertices"]["output"] == from_mesh["vertices"]["output"]);
+  const Mesh simplified = load_mesh(b);
+  CHECK(simplified.n_vertices() == from_soup["vertices"]["output"].get<std::size_t>());
+  for (auto v : simplified.vertices()) CHECK(!simplified.is_isolated(v));
+  // The reported value is the written file's, as compare --weld gives it.
+  REQUIRE(test::run_tool("compare \"" + soup + "\" \"" + b + "\" --weld --json", &out) == 0);
+  CHECK(json::parse(out)["value"] == from_soup["value"]);
+  // With no faceless copy left, an STL output can hold it.
+  const std::string stl = test::temp_path("cli_weld.stl");
+  REQUIRE(test::run_tool("simplify \"" + soup + "\" \"" + stl + "\" --target-ratio 0.5 --order quadric --weld --json",
+                         &out) == 0);
+  CHECK(load_mesh(stl).n_vertices() == json::parse(out)["vertices"]["output"].get<std::size_t>());
 }

@@ -1262,6 +1262,24 @@ TEST_CASE("vertices duplicated at a seam: counted and noted, and joined with Loa
   notes = report.notes();
   REQUIRE(notes.size() == 1);
   CHECK(notes[0] == "welded 2 vertices onto an earlier vertex across their seams (kept in the vertex list, without faces)");
+  // drop_welded: the copies leave the vertex list. With a vertex after them
+  // (6, isolated in the file), which moves up to 4 and stays isolated.
+  write_file(path, "OFF\n7 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 0\n1 1 0\n5 5 5\n3 0 1 2\n3 4 5 3\n");
+  weld.drop_welded = true;
+  const Mesh dropped = load_mesh(path, &report, weld);
+  CHECK(report.welded_vertices == 2);
+  CHECK(report.welded_copies_removed);
+  CHECK(report.isolated_vertices == 1);
+  REQUIRE(dropped.n_vertices() == 5);
+  CHECK(corners(dropped, 0) == std::array<int, 3>{0, 1, 2});
+  CHECK(corners(dropped, 1) == std::array<int, 3>{0, 2, 3});
+  CHECK(dropped.point(Mesh::VertexHandle(3)) == Mesh::Point(0, 1, 0));
+  CHECK(dropped.point(Mesh::VertexHandle(4)) == Mesh::Point(5, 5, 5));
+  CHECK(dropped.is_isolated(Mesh::VertexHandle(4)));
+  notes = report.notes();
+  CHECK(std::count(notes.begin(), notes.end(),
+                   "welded 2 vertices onto an earlier vertex across their seams (removed from the vertex list)") == 1);
+  weld.drop_welded = false;
 
   // Duplicates on no seam are not joined: an isolated copy, and a pinch (two
   // triangles touching at one point, written on two vertices there).

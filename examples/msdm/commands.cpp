@@ -75,18 +75,21 @@ namespace {
 LoadOptions input_options;  // one command per process: set by its flags (add_weld)
 }  // namespace
 
-void add_weld(CLI::App& command) {
+void add_weld(CLI::App& command, bool drop_copies) {
   command.add_flag("--weld", input_options.weld,
-                   "join faces at seams of duplicated vertices (an edge two faces write on other vertices at the "
-                   "same positions); the joined copies stay, without faces");
+                   std::string("join faces at seams of duplicated vertices (an edge two faces write on other vertices "
+                               "at the same positions); the joined copies ") +
+                       (drop_copies ? "are left out of the output" : "stay, without faces"));
 }
 
 const LoadOptions& load_options() { return input_options; }
 
-Mesh load_input(const std::string& path, LoadReport* report) {
+Mesh load_input(const std::string& path, LoadReport* report, bool drop_welded) {
   LoadReport local;
   LoadReport& r = report ? *report : local;
-  Mesh mesh = load_mesh(path, &r, input_options);
+  LoadOptions options = input_options;
+  options.drop_welded = drop_welded;
+  Mesh mesh = load_mesh(path, &r, options);
   for (const std::string& line : r.notes()) note(path + ": " + line);
   return mesh;
 }

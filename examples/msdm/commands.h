@@ -60,11 +60,13 @@ void note(const std::string& text);
 
 /// Loads a mesh and prints, as notes, what loading had to do (triangulated
 /// polygons, split non-manifold vertices, ...); `report`, if given, receives
-/// the counts.
-Mesh load_input(const std::string& path, LoadReport* report = nullptr);
+/// the counts. `drop_welded`: LoadOptions::drop_welded (with --weld).
+Mesh load_input(const std::string& path, LoadReport* report = nullptr, bool drop_welded = false);
 
-/// Adds --weld (LoadOptions::weld for every load_input of the command).
-void add_weld(CLI::App& command);
+/// Adds --weld (LoadOptions::weld for every load_input of the command);
+/// `drop_copies`: its help says that the joined copies are left out (a
+/// command whose output is a new mesh, which loads with drop_welded).
+void add_weld(CLI::App& command, bool drop_copies = false);
 /// The options load_input uses (what the command's flags set).
 const LoadOptions& load_options();
 

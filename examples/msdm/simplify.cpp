@@ -63,26 +63,24 @@ int run(const SimplifyCli& o) {
   if (o.symmetric) metric = "msdm2_symmetric";
 
   LoadReport loaded;
-  Mesh reference = load_input(o.input, &loaded);
+  Mesh reference = load_input(o.input, &loaded, true);  // a new mesh: joined copies left out (--weld)
   if (is_stl_path(o.output)) {
     // The result is numbered as the STL reads back (its value is the file's);
     // the isolated vertices it keeps could not be written.
     opt.number_by_faces = true;
-    const std::size_t isolated = loaded.isolated_vertices + loaded.welded_vertices;  // welded ones stay, faceless
+    const std::size_t isolated = loaded.isolated_vertices;
     if (isolated)
       throw Error(fmt::format("{}: STL keeps no vertex list, so the input's {} isolated vert{}, which simplify "
                               "keeps, would be lost; write .off, .ply or .obj",
                               o.output, isolated, isolated == 1 ? "ex" : "ices"));
   }
   // Counts are of the vertices in the files (isolated ones included), as the
-  // JSON reports them.
-  // With --weld, a ratio is of the vertices left with faces: the faceless
-  // copies stay, in the output and in its count.
-  const std::size_t welded = loaded.welded_vertices;
-  const std::size_t live = reference.n_vertices() - welded;
+  // JSON reports them; with --weld, of the welded mesh (the joined copies are
+  // left out of the input and the output).
   if (o.target_vertices >= 0) opt.target_vertices = std::size_t(std::max<long long>(o.target_vertices, 1));
   if (o.target_ratio >= 0)
-    opt.target_vertices = welded + std::max<std::size_t>(1, std::size_t(std::llround(o.target_ratio * double(live))));
+    opt.target_vertices =
+        std::max<std::size_t>(1, std::size_t(std::llround(o.target_ratio * double(reference.n_vertices()))));
   const bool terminal = isatty(STDERR_FILENO);
   const auto t0 = std::chrono::steady_clock::now();
   if (terminal)
@@ -163,7 +161,7 @@ std::function<int()> add_simplify(CLI::App& app) {
   c->add_option("IN", o->input, "input mesh: OFF, PLY, OBJ or STL")->required();
   c->add_option("OUT", o->output, "output mesh (format by extension)")->required();
   add_budget_limits(*c, o->budget);
-  add_weld(*c);
+  add_weld(*c, true);
   c->add_option("--target-vertices", o->target_vertices, "stop at this many vertices")->check(positive_number());
   c->add_option("--target-ratio", o->target_ratio, "stop at this fraction of the input's vertices")
       ->check(finite_number());
