@@ -1260,6 +1260,52 @@ bool binary_stl_layout(const std::string& data) {
   return data.size() >= 84 && data.size() == 84 + 50 * std::uint64_t(stl_declared_count(data));
 }
 
+/// An ASCII STL (in lower case) read word by word as CGAL's parser reads it
+/// (words it does not know are skipped), refusing what CGAL would refuse with
+/// no more than "could not parse", or misread: a coordinate that is not a
+/// whole number (CGAL reads "0x1p0" as 0 and skips "x1p0" as a word, so a
+/// last coordinate in hexadecimal came out as 0), a non-finite one, a facet
+/// without 3 vertices, a file without 'endsolid'.
+void check_stl_ascii(const std::string& path, const std::string& text) {
+  TextCursor c(text, 0);
+  c.word();  // "solid"
+  std::uint64_t facets = 0;
+  bool ended = false, in_solid = false;
+  auto line = [&] {  // of the word just read (counted only for a message)
+    return "line " + std::to_string(1 + std::count(text.begin(), text.begin() + std::ptrdiff_t(c.pos()), '\n'));
+  };
+  auto where = [&](std::uint64_t f) { return "facet " + std::to_string(f) + " (" + line() + ")"; };
+  for (std::string_view w = c.word(); !w.empty(); w = c.word()) {
+    if (w == "solid") {
+      if (in_solid) fail(path, "a 'solid' inside another, without 'endsolid' between them (" + line() + ")");
+      in_solid = true;
+    } else if (w == "endsolid") {
+      ended = true;
+      in_solid = false;
+    } else if (w == "facet") {
+      int vertices = 0;
+      for (w = c.word();; w = c.word()) {
+        if (w.empty()) fail(path, "truncated: " + where(facets) + " has no 'endfacet'");
+        if (w == "endfacet") break;
+        if (w != "vertex") continue;
+        if (++vertices > 3) fail(path, where(facets) + " has more than 3 vertices; STL facets are triangles");
+        for (int k = 0; k < 3; ++k) {
+          const std::string_view x = c.word();
+          double d = 0.0;
+          if (!parse_number(x, d)) fail(path, where(facets) + ": " + shown(x) + " is not a number");
+          if (!std::isfinite(d)) fail(path, where(facets) + " has a non-finite coordinate " + shown(x));
+        }
+      }
+      if (vertices != 3)
+        fail(path, where(facets) + " has " + counted(std::uint64_t(vertices), "vertex", "vertices") +
+                       "; STL facets are triangles");
+      ++facets;
+    }
+  }
+  if (!ended || in_solid)
+    fail(path, "truncated: no 'endsolid' after " + counted(facets, "facet", "facets"));
+}
+
 Soup load_stl(const std::string& path, std::string& data) {
   // ASCII STL keywords in capitals ("SOLID", "FACET NORMAL", ...), as some
   // CAD exporters write them: CGAL's reader knows them in lower case only, and
@@ -1271,8 +1317,10 @@ Soup load_stl(const std::string& path, std::string& data) {
     std::string first = data.substr(i, 5);
     for (char& c : first) c = char(std::tolower(static_cast<unsigned char>(c)));
     const bool binary = binary_stl_layout(data);
-    if (first == "solid" && !binary)
+    if (first == "solid" && !binary) {
       for (char& c : data) c = char(std::tolower(static_cast<unsigned char>(c)));
+      check_stl_ascii(path, data);
+    }
     // Neither ASCII nor binary: CGAL would read the bytes as binary records
     // all the same (an ASCII STL behind a stray byte came out as one
     // zero-area triangle; a count below the records, as the first records).

@@ -503,6 +503,49 @@ TEST_CASE("PLY integer coordinates read exactly, in ASCII and binary, every inte
         std::string::npos);
 }
 
+TEST_CASE("ASCII STL: what CGAL refuses or misreads is refused with its facet and line") {
+  // CGAL skips words it does not know inside a facet, so "vertex 0 0 0x1p0"
+  // read as (0, 0, 0) and then skipped "x1p0": the last facet below lost its
+  // vertex (0, 0, 1) and was dropped, and the tetrahedron scored MSDM2 0.336
+  // against itself. The others were refused as "CGAL could not parse it".
+  const std::string dir = fresh_dir("io_stl_ascii");
+  auto facet = [](const char* a, const char* b, const char* c) {
+    return std::string("facet normal 0 0 0\nouter loop\nvertex ") + a + "\nvertex " + b + "\nvertex " + c +
+           "\nendloop\nendfacet\n";
+  };
+  const std::string f0 = facet("0 0 0", "0 1 0", "1 0 0"), f1 = facet("0 0 0", "1 0 0", "0 0 1"),
+                    f2 = facet("1 0 0", "0 1 0", "0 0 1");
+  const struct {
+    const char* name;
+    std::string text;
+    const char* says;
+  } cases[] = {
+      {"hex.stl", "solid t\n" + f0 + f1 + f2 + facet("0 0 0", "0 0 0x1p0", "0 1 0") + "endsolid t\n",
+       "facet 3 (line 26): '0x1p0' is not a number"},
+      {"nan.stl", "solid t\n" + f0 + facet("0 0 0", "1 0 nan", "0 0 1") + "endsolid t\n",
+       "facet 1 (line 12) has a non-finite coordinate 'nan'"},
+      {"quad.stl", "solid t\n" + f0 + "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 1 1 0\n"
+                                     "vertex 0 1 0\nendloop\nendfacet\nendsolid t\n",
+       "facet 1 (line 14) has more than 3 vertices; STL facets are triangles"},
+      {"two.stl", "solid t\n" + f0 + "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\n",
+       "facet 1 (line 14) has 2 vertices; STL facets are triangles"},
+      {"cut.stl", "solid t\n" + f0 + "facet normal 0 0 1\nouter loop\nvertex 0 0 0\n", "truncated: facet 1"},
+      {"no_end.stl", "solid t\n" + f0 + f1, "truncated: no 'endsolid' after 2 facets"},
+  };
+  for (const auto& c : cases) {
+    CAPTURE(c.name);
+    write_file(dir + "/" + c.name, c.text);
+    CHECK(load_error(dir + "/" + c.name).find(c.says) != std::string::npos);
+  }
+  // What CGAL reads stays read: a facet without "normal", extra words, two
+  // solids one after the other.
+  write_file(dir + "/lenient.stl", "solid a\nfacet\nouter loop\nvertex 0 0 0\nvertex 0 1 0\nvertex 1 0 0\nendloop\n"
+                                   "endfacet\n" + f1 + "endsolid a\nsolid b\n" + f2 + "endsolid b\n");
+  const Mesh m = load_mesh(dir + "/lenient.stl");
+  CHECK(m.n_faces() == 3);
+  CHECK(m.n_vertices() == 4);
+}
+
 TEST_CASE("classic Mac OS line ends (a lone '\\r') read as line ends, and a binary body is left as it is") {
   // Such files read as one line: "has no faces" (OBJ), "truncated" (OFF, PLY).
   const std::string dir = fresh_dir("io_mac_line_ends");
