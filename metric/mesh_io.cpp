@@ -895,34 +895,29 @@ void check_ply_binary_body(const std::string& path, const std::string& data, con
   std::size_t pos = layout.body;
   const bool big = layout.format == PlyFormat::big_endian;
   std::size_t copied = pos;  // data before this is in `converted`
+  // The integer of type t at `at`, sign-extended from a signed type (as the
+  // two's complement bits of an int64).
+  auto integer = [&](std::size_t at, PlyType t) {
+    const std::size_t size = ply_size(t);
+    std::uint64_t u = 0;
+    for (std::size_t i = 0; i < size; ++i) u = (u << 8) | static_cast<unsigned char>(data[at + (big ? i : size - 1 - i)]);
+    if (ply_is_signed(t) && size < 8 && (u >> (8 * size - 1)) != 0) u |= ~std::uint64_t(0) << (8 * size);
+    return std::int64_t(u);
+  };
   // Writes the n values of property p at pos as p.read_as.
   auto convert = [&](const PlyProperty& p, std::size_t n) {
     const std::size_t size = ply_size(p.type), to = ply_size(*p.read_as);
     converted->append(data, copied, pos - copied);
     for (std::size_t k = 0; k < n; ++k) {
-      std::uint64_t u = 0;
-      for (std::size_t i = 0; i < size; ++i)
-        u = (u << 8) | static_cast<unsigned char>(data[pos + k * size + (big ? i : size - 1 - i)]);
-      const bool negative = ply_is_signed(p.type) && (u >> (8 * size - 1)) != 0;
-      if (negative) u |= ~std::uint64_t(0) << (8 * size);  // sign-extended
+      const std::int64_t i = integer(pos + k * size, p.type);
+      std::uint64_t u = std::uint64_t(i);
       if (*p.read_as == PlyType::f64) {
-        const double d = negative ? double(std::int64_t(u)) : double(u);
+        const double d = ply_is_signed(p.type) ? double(i) : double(u);
         std::memcpy(&u, &d, 8);
       }
-      for (std::size_t i = 0; i < to; ++i) converted->push_back(char(u >> (8 * (big ? to - 1 - i : i)) & 0xffu));
+      for (std::size_t b = 0; b < to; ++b) converted->push_back(char(u >> (8 * (big ? to - 1 - b : b)) & 0xffu));
     }
     copied = pos + n * size;
-  };
-  auto read_count = [&](PlyType t) -> std::int64_t {
-    const std::size_t n = ply_size(t);
-    std::uint64_t u = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint64_t byte = static_cast<unsigned char>(data[pos + (big ? i : n - 1 - i)]);
-      u = (u << 8) | byte;
-    }
-    pos += n;
-    if (ply_is_signed(t) && (u >> (8 * n - 1)) != 0) return -1;
-    return static_cast<std::int64_t>(u);
   };
   for (const auto& e : layout.elements) {
     bool fixed = !(converted && e.converted());
@@ -947,17 +942,17 @@ void check_ply_binary_body(const std::string& path, const std::string& data, con
           continue;
         }
         if (data.size() - pos < ply_size(p.count_type)) fail(path, ply_truncated(e, j));
-        const std::int64_t n = read_count(p.count_type);
+        const std::int64_t n = integer(pos, p.count_type);
+        pos += ply_size(p.count_type);
         if (n < 0) fail(path, "PLY element '" + e.name + "' item " + std::to_string(j) + ": negative list length");
         if (static_cast<std::uint64_t>(n) > (data.size() - pos) / ply_size(p.type)) fail(path, ply_truncated(e, j));
         if (converted && p.read_as) convert(p, std::size_t(n));
         if (is_strip_list(e, p)) {
           for (std::int64_t k = 0; k < n; ++k) {
-            std::uint64_t u = 0;
-            for (std::size_t i = 0; i < 4; ++i)
-              u = (u << 8) | static_cast<unsigned char>(data[pos + 4 * std::size_t(k) + (big ? i : 3 - i)]);
-            // int: -1 is 0xffffffff; uint strips end with that value too
-            strips.push_back(u == 0xffffffffu ? -1 : p.type == PlyType::i32 && (u >> 31) ? -2 : std::int64_t(u));
+            const std::int64_t i = integer(pos + 4 * std::size_t(k), p.type);
+            // int: -1 ends a strip (other negatives are no index); uint strips
+            // end with 0xffffffff, its bits
+            strips.push_back(i == -1 || i == 0xffffffff ? -1 : i < 0 ? -2 : i);
           }
         }
         pos += static_cast<std::size_t>(n) * ply_size(p.type);
