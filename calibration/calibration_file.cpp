@@ -128,7 +128,9 @@ void write_calibration(const std::string& path, const Calibration& c) {
     pairs.push_back({{"reference", q.reference}, {"test", q.test}, {"group", q.group}, {"metric", q.metric},
                      {"mos", q.mos}});
   j["pairs"] = pairs;
-  write_text_atomic(path, j.dump(1) + "\n");
+  // Paths that are not UTF-8 are written with U+FFFD for their other bytes
+  // (JSON holds Unicode only); they are there for the reader, not read back.
+  write_text_atomic(path, j.dump(1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
 }
 
 }  // namespace msdm

@@ -46,6 +46,25 @@ TEST_CASE("compare --json prints exactly one object with the contract's fields")
   CHECK(j["seconds"].get<double>() >= 0.0);
 }
 
+TEST_CASE("--json with a path that is not UTF-8: the object is printed, its other bytes as U+FFFD") {
+  // JSON strings hold Unicode only: nlohmann's dump threw, and the command
+  // failed after its work ("[json.exception.type_error.316] invalid UTF-8
+  // byte"), distort after writing its files.
+  const std::string dir = test::temp_path("cli_latin1");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string latin1 = dir + "/caf\xe9.off";  // "café" in Latin-1
+  std::filesystem::copy_file(files().ref, latin1);
+  std::string out, err;
+  REQUIRE(test::run_tool("compare \"" + files().ref + "\" \"" + latin1 + "\" --json", &out, &err) == 0);
+  const json j = json::parse(out);
+  CHECK(j["test"] == dir + "/caf\xef\xbf\xbd.off");
+  CHECK(j["value"].get<double>() == 0.0);
+  REQUIRE(test::run_tool("distort \"" + latin1 + "\" \"" + dir + "/out\" --noise 0.001 --json", &out, &err) == 0);
+  CHECK(json::parse(out)["versions"][0]["test"] == "caf\xef\xbf\xbd_noise_all_0.0010.off");
+  CHECK(std::filesystem::exists(dir + "/out/caf\xe9_noise_all_0.0010.off"));
+}
+
 TEST_CASE("compare --metric all lists values and what was skipped") {
   std::string out;
   REQUIRE(test::run_tool("compare \"" + files().ref + "\" \"" + files().same + "\" --metric all --json", &out) == 0);

@@ -149,7 +149,7 @@ int run_calibrate(const CalibrateCli& o) {
     j["features"] = {{"computed", computed}, {"cached", scores.rows.size() - computed}, {"cache", cache}};
     if (!o.out.empty()) j["out"] = o.out;
     if (!o.plot.empty()) j["plot"] = o.plot;
-    std::cout << j.dump() << "\n";
+    std::cout << json_text(j) << "\n";
     return 0;
   }
   std::cout << fmt::format("scores           {}  ({} pairs, {} group{})\n", o.scores, c.pairs.size(), c.groups.size(),

@@ -84,6 +84,10 @@ void add_weld(CLI::App& command, bool drop_copies) {
 
 const LoadOptions& load_options() { return input_options; }
 
+std::string json_text(const nlohmann::ordered_json& j) {
+  return j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+}
+
 Mesh load_input(const std::string& path, LoadReport* report, bool drop_welded) {
   LoadReport local;
   LoadReport& r = report ? *report : local;

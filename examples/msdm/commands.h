@@ -58,6 +58,11 @@ const CLI::Validator& non_negative_number();
 /// Prints a note about the input on stderr ("msdm: note: ...").
 void note(const std::string& text);
 
+/// A command's JSON object as one line of text. Bytes of a path that are not
+/// UTF-8 (Linux allows any) are written as U+FFFD: JSON strings hold Unicode
+/// only, and failing there would fail the command after its work was done.
+std::string json_text(const nlohmann::ordered_json& j);
+
 /// Loads a mesh and prints, as notes, what loading had to do (triangulated
 /// polygons, split non-manifold vertices, ...); `report`, if given, receives
 /// the counts. `drop_welded`: LoadOptions::drop_welded (with --weld).

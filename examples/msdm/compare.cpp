@@ -259,7 +259,7 @@ int run_compare(const CompareOptions& o) {
     }
     if (m2) j["samples"] = m2->forward.samples + m2->backward.samples;
     j["peak_rss_bytes"] = peak_rss_bytes();
-    std::cout << j.dump() << "\n";
+    std::cout << json_text(j) << "\n";
   } else {
     auto sizes = [](const Surface& s) {
       return fmt::format("{} vert{}, {} face{}", s.vertex_count(), s.vertex_count() == 1 ? "ex" : "ices",

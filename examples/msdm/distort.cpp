@@ -140,7 +140,7 @@ int run_distort(const DistortCli& o) {
     }
     j["versions"] = v;
     j["count"] = written.size();
-    std::cout << j.dump() << "\n";
+    std::cout << json_text(j) << "\n";
   } else {
     std::cout << fmt::format("input            {}  ({} vertices)\n", o.input, input.n_vertices());
     for (const Written& w : written)

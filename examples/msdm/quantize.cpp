@@ -163,7 +163,7 @@ int run_quantize(const QuantizeOptions& o) {
       }
       j["adaptive"] = a;
     }
-    std::cout << j.dump() << "\n";
+    std::cout << json_text(j) << "\n";
   } else {
     std::cout << fmt::format("input            {}  ({} vertices, maxdim {:.6g})\n", o.input, out.n_vertices(), maxdim);
     if (search)

@@ -136,7 +136,7 @@ int run(const SimplifyCli& o) {
                            {"final", res.final_cap},
                            {"raises", res.cap_raises},
                            {"max_quadric_error", res.max_quadric_error}};
-    std::cout << j.dump() << "\n";
+    std::cout << json_text(j) << "\n";
   } else {
     std::cout << fmt::format("{} -> {}\n", o.input, o.output);
     std::cout << fmt::format("vertices  {} -> {} ({:.1f}%)\n", res.vertices_in, res.vertices_out,

@@ -119,7 +119,7 @@ int run_embed(const WatermarkOptions& o) {
     j["vertices"] = marked.n_vertices();
     j["input"] = o.input;
     j["output"] = o.output;
-    std::cout << j.dump() << "\n";
+    std::cout << json_text(j) << "\n";
   } else {
     std::cout << fmt::format("input            {}  ({} vertices)\n", o.input, marked.n_vertices());
     std::cout << fmt::format("payload          {} bits\n", payload.size());
@@ -148,7 +148,7 @@ int run_detect(const WatermarkOptions& o) {
     nlohmann::ordered_json j;
     j["payload"] = payload_string(d.payload);
     j["margins"] = margins_json(d.margins);
-    std::cout << j.dump() << "\n";
+    std::cout << json_text(j) << "\n";
   } else {
     std::cout << "payload          " << payload_string(d.payload) << "\n";
     std::cout << fmt::format("smallest margin  {:.4g}\n", min_abs(d.margins));
@@ -183,7 +183,7 @@ int run_attack(const WatermarkOptions& o) {
     j["clean_ber"] = clean;
     j["bits"] = payload.size();
     j["seed"] = o.seed;
-    std::cout << j.dump() << "\n";
+    std::cout << json_text(j) << "\n";
   } else {
     std::cout << fmt::format("input            {}  ({} vertices), {} bits, BER without attack {:.4g}\n", o.input,
                              mesh.n_vertices(), payload.size(), clean);
