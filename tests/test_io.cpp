@@ -133,16 +133,14 @@ Mesh unfloatable_sphere() {
   return mesh;
 }
 
-std::string le32(std::uint32_t v) {
-  std::string s(4, '\0');
-  for (int i = 0; i < 4; ++i) s[i] = static_cast<char>((v >> (8 * i)) & 0xff);
+/// The low `size` bytes of u, most significant first when `big`.
+std::string int_bytes(std::uint64_t u, std::size_t size, bool big) {
+  std::string s(size, '\0');
+  for (std::size_t k = 0; k < size; ++k) s[k] = static_cast<char>((u >> (8 * (big ? size - 1 - k : k))) & 0xff);
   return s;
 }
-std::string be32(std::uint32_t v) {
-  std::string s(4, '\0');
-  for (int i = 0; i < 4; ++i) s[i] = static_cast<char>((v >> (8 * (3 - i))) & 0xff);
-  return s;
-}
+std::string le32(std::uint32_t v) { return int_bytes(v, 4, false); }
+std::string be32(std::uint32_t v) { return int_bytes(v, 4, true); }
 template <class T>
 std::string raw(T v) {
   std::string s(sizeof v, '\0');
@@ -378,11 +376,6 @@ TEST_CASE("PLY face indices of char, uchar, short and ushort read like int, in A
   const std::string dir = fresh_dir("io_ply_narrow");
   const std::array<std::array<int, 3>, 4> faces = {{{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}}};
   const std::vector<std::array<float, 3>> points = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-  auto bytes = [](std::uint64_t u, std::size_t size, bool big) {
-    std::string b(size, '\0');
-    for (std::size_t k = 0; k < size; ++k) b[k] = char((u >> (8 * (big ? size - 1 - k : k))) & 0xff);
-    return b;
-  };
   const struct {
     const char* name;
     std::size_t size;
@@ -402,13 +395,13 @@ TEST_CASE("PLY face indices of char, uchar, short and ushort read like int, in A
           } else {
             std::uint32_t u = 0;
             std::memcpy(&u, &x, 4);
-            f += bytes(u, 4, big);
+            f += int_bytes(u, 4, big);
           }
         }
       for (const auto& face : faces) {
-        f += ascii ? "3" : bytes(3, 2, big);
-        for (const int i : face) f += ascii ? " " + std::to_string(i) : bytes(std::uint64_t(i), t.size, big);
-        f += ascii ? " 200\n" : bytes(200, 1, big);
+        f += ascii ? "3" : int_bytes(3, 2, big);
+        for (const int i : face) f += ascii ? " " + std::to_string(i) : int_bytes(std::uint64_t(i), t.size, big);
+        f += ascii ? " 200\n" : int_bytes(200, 1, big);
       }
       write_file(dir + "/" + name, f);
       LoadReport report;
@@ -427,10 +420,10 @@ TEST_CASE("PLY face indices of char, uchar, short and ushort read like int, in A
     CAPTURE(type);
     std::string f = std::string("ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\n"
                                 "property float y\nproperty float z\nelement face 1\nproperty list uchar ") +
-                    type + " vertex_indices\nend_header\n" + std::string(48, '\0') + bytes(3, 1, false) +
-                    bytes(0, std::strcmp(type, "char") == 0 ? 1 : 2, false) +
-                    bytes(1, std::strcmp(type, "char") == 0 ? 1 : 2, false) +
-                    bytes(value, std::strcmp(type, "char") == 0 ? 1 : 2, false);
+                    type + " vertex_indices\nend_header\n" + std::string(48, '\0') + int_bytes(3, 1, false) +
+                    int_bytes(0, std::strcmp(type, "char") == 0 ? 1 : 2, false) +
+                    int_bytes(1, std::strcmp(type, "char") == 0 ? 1 : 2, false) +
+                    int_bytes(value, std::strcmp(type, "char") == 0 ? 1 : 2, false);
     write_file(dir + "/bad.ply", f);
     const std::string what = load_error(dir + "/bad.ply");
     CHECK(what.find(says) != std::string::npos);
@@ -442,11 +435,6 @@ TEST_CASE("PLY integer coordinates read exactly, in ASCII and binary, every inte
   // such files were refused. Each type's extremes and a negative value, with
   // a property between the coordinates that is not converted.
   const std::string dir = fresh_dir("io_ply_int_coords");
-  auto bytes = [](std::uint64_t u, std::size_t size, bool big) {
-    std::string b(size, '\0');
-    for (std::size_t k = 0; k < size; ++k) b[k] = char((u >> (8 * (big ? size - 1 - k : k))) & 0xff);
-    return b;
-  };
   const struct {
     const char* name;
     std::size_t size;
@@ -466,15 +454,15 @@ TEST_CASE("PLY integer coordinates read exactly, in ASCII and binary, every inte
                       " z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n";
       for (const auto& q : p) {
         for (int c = 0; c < 3; ++c) {
-          if (c == 2) f += ascii ? "7 " : bytes(7, 1, big);
-          f += ascii ? std::to_string(q[c]) + " " : bytes(std::uint64_t(q[c]), t.size, big);
+          if (c == 2) f += ascii ? "7 " : int_bytes(7, 1, big);
+          f += ascii ? std::to_string(q[c]) + " " : int_bytes(std::uint64_t(q[c]), t.size, big);
         }
         if (ascii) f += "\n";
       }
       const int faces[4][3] = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}};
       for (const auto& face : faces) {
-        f += ascii ? "3" : bytes(3, 1, big);
-        for (const int i : face) f += ascii ? " " + std::to_string(i) : bytes(std::uint64_t(i), 4, big);
+        f += ascii ? "3" : int_bytes(3, 1, big);
+        for (const int i : face) f += ascii ? " " + std::to_string(i) : int_bytes(std::uint64_t(i), 4, big);
         if (ascii) f += "\n";
       }
       write_file(dir + "/" + name, f);
