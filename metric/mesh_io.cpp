@@ -1915,7 +1915,7 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, const BoundingBox& box, 
                                    Mesh::VertexHandle(static_cast<int>(corners[piece[1]])),
                                    Mesh::VertexHandle(static_cast<int>(corners[piece[2]]))};
         const Mesh::Point a = m.point(v[0]), b = m.point(v[1]), c = m.point(v[2]);
-        if (OpenMesh::cross(b - a, c - a).sqrnorm() == 0.0) ++report.degenerate_triangles;
+        if (OpenMesh::cross(b - a, c - a).l8_norm() == 0.0) ++report.degenerate_triangles;  // no squares: no underflow
         small.add(a, b, c);
         if (m.add_face(v[0], v[1], v[2]).is_valid()) continue;
         // Non-manifold vertex or edge, or an orientation no turn could make
@@ -1959,6 +1959,12 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, const BoundingBox& box, 
   if (mesh.n_faces() == 0)
     fail(path, "has no face left: all " + std::to_string(report.file_faces) + " faces repeat a vertex index");
   small.check(path);
+  // Only zero-area triangles (every face a segment or a point): no surface,
+  // so no curvature, no projection and no window means anything (the corners
+  // of a square written on one line scored MSDM2 0.41 against a tetrahedron).
+  if (report.degenerate_triangles == mesh.n_faces())
+    fail(path, mesh.n_faces() == 1 ? std::string("has no surface: its one triangle has zero area")
+                                   : "has no surface: all " + std::to_string(mesh.n_faces()) + " triangles have zero area");
   // Every radius of the metrics is a fraction of the bounding box's largest
   // side, isolated vertices included (SPEC): say so when they widen it.
   BoxBuilder faces_box;

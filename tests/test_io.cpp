@@ -1081,6 +1081,23 @@ TEST_CASE("repeated corners are dropped; faces left with fewer than 3 are droppe
   CHECK(what.find("no face left") != std::string::npos);
 }
 
+TEST_CASE("a mesh of zero-area triangles only has no surface and is refused; one such triangle among others is kept") {
+  // A quad whose corners lie on one line (2 triangles), a single segment
+  // triangle, and a point triangle: they loaded with "kept 2 zero-area
+  // triangles", and the quad scored MSDM2 0.41 against a tetrahedron.
+  const std::string path = test::temp_path("io_no_surface.off");
+  write_file(path, "OFF\n4 1 0\n0 0 0\n1 0 0\n2 0 0\n3 0 0\n4 0 1 2 3\n");
+  CHECK(load_error(path).find("has no surface: all 2 triangles have zero area") != std::string::npos);
+  write_file(path, "OFF\n3 1 0\n0 0 0\n1 1 1\n2 2 2\n3 0 1 2\n");
+  CHECK(load_error(path).find("has no surface: its one triangle has zero area") != std::string::npos);
+  write_file(path, "OFF\n4 2 0\n0 0 0\n0 0 0\n0 0 0\n1 0 0\n3 0 1 2\n3 0 1 3\n");
+  CHECK(load_error(path).find("has no surface: all 2 triangles have zero area") != std::string::npos);
+  write_file(path, "OFF\n5 2 0\n0 0 0\n1 0 0\n0 1 0\n2 0 0\n3 0 0\n3 0 1 2\n3 1 3 4\n");
+  LoadReport report;
+  CHECK(load_mesh(path, &report).n_faces() == 2);
+  CHECK(report.degenerate_triangles == 1);
+}
+
 TEST_CASE("non-manifold input loads with split vertices and every face present") {
   struct Case {
     const char* name;
