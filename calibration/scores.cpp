@@ -159,7 +159,10 @@ CsvTable read_table(const std::string& path) {
   {
     std::string line;
     std::stringstream ss(text);
-    while (std::getline(ss, line)) {
+    // Classic Mac line ends (a lone '\r', as Excel's "CSV (Macintosh)" writes
+    // them) where the text has no '\n': the whole file was one header line.
+    const char end = text.find('\n') == std::string::npos && text.find('\r') != std::string::npos ? '\r' : '\n';
+    while (std::getline(ss, line, end)) {
       if (!line.empty() && line.back() == '\r') line.pop_back();
       lines.push_back(line);
     }
@@ -229,8 +232,9 @@ ScoreFile read_scores(const std::string& path, const ColumnMap& columns) {
     const fs::path q(p);
     return q.is_absolute() || folder.empty() ? q.string() : (folder / q).string();
   };
-  std::string all;
-  for (const auto& c : header) all += (all.empty() ? "" : ", ") + c;
+  std::string all;  // the header's names, the first 12
+  for (std::size_t i = 0; i < header.size() && i < 12; ++i) all += (all.empty() ? "" : ", ") + header[i];
+  if (header.size() > 12) all += ", and " + std::to_string(header.size() - 12) + " more";
   const std::vector<int> subject_cols = columns_with_prefix(header, columns.subject_prefix);
   for (int c : subject_cols) file.subject_names.push_back(header[c]);
   const int c_ref = column_of(header, columns.reference), c_test = column_of(header, columns.test),

@@ -202,6 +202,15 @@ TEST_CASE("score files: the default layout, subject columns, and other databases
   CHECK(a.rows[1].group == "/abs/ref.off");  // no group: the source model
   CHECK(a.rows[1].line == 5);
   CHECK(a.rows[1].mos == 0.5);
+  // Classic Mac line ends (Excel's "CSV (Macintosh)"): the same rows. The file
+  // read as one header line ("header has no column 'mos'").
+  std::string mac = "\xEF\xBB\xBF# a comment\rreference,test,group,mos\rref.off,\"t, 1.off\",g1,0.25\r\r/abs/ref.off,t2.off,,0.5\r";
+  write_file(d + "/mac.csv", mac);
+  const ScoreFile am = read_scores(d + "/mac.csv");
+  REQUIRE(am.rows.size() == 2);
+  CHECK(am.rows[0].test == "t, 1.off");
+  CHECK(am.rows[1].line == 5);
+  CHECK(am.rows[1].mos == 0.5);
 
   // Per-subject raw scores (no mos column): eq. 16.
   write_file(d + "/b.csv", "reference,test,subject_1,subject_2\nr.off,a.off,1,2\nr.off,b.off,2,4\nr.off,c.off,3,6\n");
@@ -245,6 +254,12 @@ TEST_CASE("bad score files are refused with the line number") {
   CHECK(err("reference,test,mos\n\"a,b,0.3\n") == p + ":2: unclosed quote");
   CHECK(err("reference,test,subject_1\na,b,x\n").find(p + ":2: subject_1 'x'") == 0);
   CHECK(err("ref,test,mos\na,b,0.3\n").find("--columns reference=NAME") != std::string::npos);
+  // A long header is named by its first 12 columns.
+  std::string wide = "ref";
+  for (int k = 1; k < 20; ++k) wide += ",c" + std::to_string(k);
+  CHECK(err(wide + "\n" + std::string(19, ',') + "\n") ==
+        p + ": header has no column 'reference' (columns: ref, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, and 8 more); "
+            "map yours with --columns reference=NAME");
   CHECK(err("reference,test,mos\n") == p + ": no score row after the header");
   CHECK(err("") == p + ": empty score file (no header line)");
   CHECK(error_of([&] { read_scores(d + "/missing.csv"); }).find("missing.csv") != std::string::npos);
