@@ -1257,10 +1257,10 @@ bool binary_stl_layout(const std::string& data) {
 
 /// An ASCII STL (in lower case) read word by word as CGAL's parser reads it
 /// (words it does not know are skipped), refusing what CGAL would refuse with
-/// no more than "could not parse", or misread: a coordinate that is not a
-/// whole number (CGAL reads "0x1p0" as 0 and skips "x1p0" as a word, so a
-/// last coordinate in hexadecimal came out as 0), a non-finite one, a facet
-/// without 3 vertices, a file without 'endsolid'.
+/// no more than "could not parse", or misread: a coordinate word that is not
+/// a number as a whole (CGAL reads "0x1p0" as 0 and skips "x1p0" as a word,
+/// so a last coordinate in hexadecimal came out as 0), a non-finite one, a
+/// facet without 3 vertices, a file without 'endsolid'.
 void check_stl_ascii(const std::string& path, const std::string& text) {
   TextCursor c(text, 0);
   c.word();  // "solid"

@@ -63,10 +63,12 @@ struct LoadOptions {
 /// added to split non-manifold configurations come after them. Faces keep the
 /// file's order; those written the other way round from their neighbours are
 /// turned (LoadReport::turned_faces). A leading UTF-8 byte-order mark is
-/// skipped; PLY triangle strips (`tristrips`) are read as their triangles.
-/// Throws msdm::Error (one line naming the file) when the path cannot be read,
-/// the file is empty, truncated or malformed, a face index is out of range, a
-/// coordinate is NaN or infinite, or no face is left.
+/// skipped and classic Mac line ends are read as line ends; PLY triangle
+/// strips (`tristrips`), integer coordinates and face indices of any integer
+/// type are read. Throws msdm::Error (one line naming the file) when the path
+/// cannot be read, the file is empty, truncated or malformed, a face index is
+/// out of range, a coordinate is NaN, infinite or not a decimal number, or no
+/// face, or no face of non-zero area, is left.
 Mesh load_mesh(const std::string& path, LoadReport* report = nullptr, const LoadOptions& options = {});
 
 /// Writes OFF, PLY (ASCII, double coordinates), OBJ or STL by extension with
