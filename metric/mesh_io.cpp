@@ -697,16 +697,13 @@ struct PlyElement {
   std::string name;
   std::uint64_t count = 0;
   std::vector<PlyProperty> properties;
-  const PlyProperty* find(std::string_view n) const {
-    for (const auto& p : properties)
-      if (p.name == n) return &p;
-    return nullptr;
-  }
   PlyProperty* find(std::string_view n) {
     for (auto& p : properties)
       if (p.name == n) return &p;
     return nullptr;
   }
+  const PlyProperty* find(std::string_view n) const { return const_cast<PlyElement*>(this)->find(n); }
+  /// Some property has a read_as type.
   bool converted() const {
     for (const auto& p : properties)
       if (p.read_as) return true;
@@ -723,7 +720,9 @@ struct PlyLayout {
   std::uint64_t vertices = 0;
   std::uint64_t faces = 0;
   bool strips = false;  // a tristrips element with a vertex_indices list of int
-  bool converted = false;  // some property has read_as
+  bool converted() const {
+    return std::any_of(elements.begin(), elements.end(), [](const PlyElement& e) { return e.converted(); });
+  }
 };
 
 /// The name CGAL knows a type by.
@@ -869,8 +868,6 @@ PlyLayout parse_ply_header(const std::string& path, const std::string& text) {
     if (!indices && !narrow) fail(path, "the PLY face element has no vertex_indices list of integers");
     layout.faces = face->count;
   }
-  for (const auto& e : layout.elements)
-    for (const auto& p : e.properties) layout.converted = layout.converted || p.read_as.has_value();
   if (strips) {
     const PlyProperty* p = strips->find("vertex_indices");
     if (!p || !p->list || !(p->type == PlyType::i32 || p->type == PlyType::u32))
@@ -1044,25 +1041,22 @@ Soup load_ply(const std::string& path, std::string& data) {
     check_ply_ascii_body(path, data, layout, strips);
   } else {
     std::string body;
-    check_ply_binary_body(path, data, layout, strips, layout.converted ? &body : nullptr);
-    if (layout.converted) data.replace(layout.body, std::string::npos, body);
+    check_ply_binary_body(path, data, layout, strips, layout.converted() ? &body : nullptr);
+    if (layout.converted()) data.replace(layout.body, std::string::npos, body);
   }
-  if (layout.converted) {
-    // The properties CGAL does not read are declared as the types they were
-    // converted to (a binary body, above; an ASCII one reads the same), from
-    // the last header line to the first so that the offsets stay valid.
-    std::vector<const PlyProperty*> lines;
-    for (const auto& e : layout.elements)
-      for (const auto& p : e.properties)
-        if (p.read_as) lines.push_back(&p);
-    for (auto it = lines.rbegin(); it != lines.rend(); ++it) {
-      const PlyProperty& p = **it;
+  // The properties CGAL does not read are declared as the types they were
+  // converted to (a binary body, above; an ASCII one reads the same), from the
+  // last header line to the first (properties are in the header's order), so
+  // that the offsets of the lines before stay valid.
+  for (auto e = layout.elements.rbegin(); e != layout.elements.rend(); ++e)
+    for (auto it = e->properties.rbegin(); it != e->properties.rend(); ++it) {
+      const PlyProperty& p = *it;
+      if (!p.read_as) continue;
       const std::string line = p.list ? std::string("property list ") + ply_type_name(p.count_type) + " " +
                                             ply_type_name(*p.read_as) + " " + p.name
                                       : std::string("property ") + ply_type_name(*p.read_as) + " " + p.name;
       data.replace(p.line_begin, p.line_end - p.line_begin, line);
     }
-  }
   if (layout.vertices == 0) fail(path, "has no vertices");
   if (layout.faces == 0 && strips.empty()) fail(path, "has no faces");
   Soup soup;
@@ -1241,8 +1235,6 @@ Soup load_obj(const std::string& path, std::string& text) {
 
 // ------------------------------------------------------------------ STL
 
-/// True when `data` is laid out as a binary STL: an 80-byte header, a
-/// triangle count n and n records of 50 bytes.
 /// The triangle count a binary STL header declares (bytes 80-83, little
 /// endian); `data` holds at least 84 bytes.
 std::uint32_t stl_declared_count(const std::string& data) {
@@ -1251,6 +1243,8 @@ std::uint32_t stl_declared_count(const std::string& data) {
   return n;
 }
 
+/// True when `data` is laid out as a binary STL: an 80-byte header, a
+/// triangle count n and n records of 50 bytes.
 bool binary_stl_layout(const std::string& data) {
   return data.size() >= 84 && data.size() == 84 + 50 * std::uint64_t(stl_declared_count(data));
 }

@@ -45,10 +45,10 @@ Mesh add_noise(const Mesh& mesh, double amplitude, unsigned seed);
 /// vertices of its own (17 significant digits), in face order.
 void write_soup_obj(const Mesh& mesh, const std::string& path);
 
-/// Runs the msdm tool with `args`; returns its exit code and fills stdout/stderr.
 /// The whole content of a file ("" when it cannot be read).
 std::string slurp(const std::string& path);
 
+/// Runs the msdm tool with `args`; returns its exit code and fills stdout/stderr.
 int run_tool(const std::string& args, std::string* out = nullptr, std::string* err = nullptr);
 
 }  // namespace msdm::test

@@ -312,6 +312,7 @@ TEST_CASE("--weld joins a triangle soup's seams; without it the note names them"
   REQUIRE(test::run_tool("compare \"" + ref + "\" \"" + soup + "\" --weld --json", &out, &err) == 0);
   CHECK(json::parse(out)["value"].get<double>() < 1e-12);
   CHECK(err.find("welded " + std::to_string(3 * mesh.n_faces() - mesh.n_vertices()) + " vertices") != std::string::npos);
+  CHECK(err.find("(kept in the vertex list, without faces)") != std::string::npos);  // only simplify removes them
   // The other commands take it too. Without it the soup's curvature is 0
   // everywhere (every edge a boundary), so any mark scored MSDM2 0 against it.
   const std::string marked = test::temp_path("cli_weld_marked.obj");

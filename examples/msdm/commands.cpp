@@ -76,6 +76,9 @@ LoadOptions input_options;  // one command per process: set by its flags (add_we
 }  // namespace
 
 void add_weld(CLI::App& command, bool drop_copies) {
+  // Every command adds the flag when the tool is built; the one that runs
+  // says whether the copies stay (set once it is chosen).
+  command.preparse_callback([drop_copies](std::size_t) { input_options.drop_welded = drop_copies; });
   command.add_flag("--weld", input_options.weld,
                    std::string("join faces at seams of duplicated vertices (an edge two faces write on other vertices "
                                "at the same positions); the joined copies ") +
@@ -88,12 +91,10 @@ std::string json_text(const nlohmann::ordered_json& j) {
   return j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }
 
-Mesh load_input(const std::string& path, LoadReport* report, bool drop_welded) {
+Mesh load_input(const std::string& path, LoadReport* report) {
   LoadReport local;
   LoadReport& r = report ? *report : local;
-  LoadOptions options = input_options;
-  options.drop_welded = drop_welded;
-  Mesh mesh = load_mesh(path, &r, options);
+  Mesh mesh = load_mesh(path, &r, input_options);
   for (const std::string& line : r.notes()) note(path + ": " + line);
   return mesh;
 }

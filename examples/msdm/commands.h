@@ -65,12 +65,12 @@ std::string json_text(const nlohmann::ordered_json& j);
 
 /// Loads a mesh and prints, as notes, what loading had to do (triangulated
 /// polygons, split non-manifold vertices, ...); `report`, if given, receives
-/// the counts. `drop_welded`: LoadOptions::drop_welded (with --weld).
-Mesh load_input(const std::string& path, LoadReport* report = nullptr, bool drop_welded = false);
+/// the counts.
+Mesh load_input(const std::string& path, LoadReport* report = nullptr);
 
 /// Adds --weld (LoadOptions::weld for every load_input of the command);
-/// `drop_copies`: its help says that the joined copies are left out (a
-/// command whose output is a new mesh, which loads with drop_welded).
+/// `drop_copies` sets LoadOptions::drop_welded when the command runs (one
+/// whose output is a new mesh: simplify), and says so in the help.
 void add_weld(CLI::App& command, bool drop_copies = false);
 /// The options load_input uses (what the command's flags set).
 const LoadOptions& load_options();

@@ -63,7 +63,7 @@ int run(const SimplifyCli& o) {
   if (o.symmetric) metric = "msdm2_symmetric";
 
   LoadReport loaded;
-  Mesh reference = load_input(o.input, &loaded, true);  // a new mesh: joined copies left out (--weld)
+  Mesh reference = load_input(o.input, &loaded);  // --weld: joined copies left out (add_weld(*c, true))
   if (is_stl_path(o.output)) {
     // The result is numbered as the STL reads back (its value is the file's);
     // the isolated vertices it keeps could not be written.
