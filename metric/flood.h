@@ -44,7 +44,10 @@ class VisitedSet {
 struct FloodScratch {
   std::vector<std::uint32_t> mark;              // (stamp << 8) | regions that reached the vertex
   std::uint32_t stamp = 0;
-  std::vector<std::pair<int, unsigned>> stack;  // (vertex, regions it brings to its edges)
+  /// (regions it brings to its edges) << 32 | vertex. One 64-bit word, built
+  /// in a register: a pair written as two 32-bit halves and read back whole
+  /// stalled the walk on store forwarding.
+  std::vector<std::uint64_t> stack;
 
   /// Starts a walk over n vertices; returns its tag (stamp << 8).
   std::uint32_t begin(std::size_t n) {
@@ -91,27 +94,41 @@ void flood_nested(const Surface& s, int centre, unsigned all, FloodScratch& scra
   std::uint32_t* mark = scratch.mark.data();
   auto& stack = scratch.stack;
   mark[centre] = tag | all;
-  stack.push_back({centre, all});
+  stack.push_back(std::uint64_t(all) << 32 | std::uint32_t(centre));
   const Vec3 o = pos(centre);
   const int* adj_begin = s.adj_begin.data();
   const int* adj_end = s.adj_end.data();
   const int* adj_target = s.adj_target.data();
   while (!stack.empty()) {
-    const int p = stack.back().first;
-    const unsigned bits = stack.back().second;
+    const std::uint64_t top = stack.back();
     stack.pop_back();
+    const int p = int(std::uint32_t(top));
+    const unsigned bits = unsigned(top >> 32);
     const Vec3 pp = pos(p);
     const Vec3 w = pp - o;
-    for (int k = adj_begin[p], end = adj_end[p]; k < end; ++k) {
-      const int q = adj_target[k];
-      const Vec3 e = pos(q) - pp;
-      if (!(p == centre || e.dot(w) > 0.0)) continue;
-      const std::uint32_t mq = mark[q];
-      const unsigned reached = (mq & ~0xffu) == tag ? (mq & 0xffu) : 0u;
-      const unsigned fresh = unsigned(edge(p, k, q, e, w, bits, reached)) & ~reached;
-      if (fresh) {
-        mark[q] = tag | reached | fresh;
-        stack.push_back({q, fresh});
+    // The outward test of 32 edges at a time, as a bit mask made without
+    // branches: about half of a vertex's edges point away from the centre, in
+    // no order a branch predictor could learn. The edges are then presented
+    // in their order, as before.
+    for (int k0 = adj_begin[p], end = adj_end[p]; k0 < end; k0 += 32) {
+      const int n = std::min(32, end - k0);
+      std::uint32_t outward = 0;
+      if (p == centre) {
+        outward = n == 32 ? ~0u : (1u << n) - 1u;
+      } else {
+        for (int i = 0; i < n; ++i) outward |= std::uint32_t((pos(adj_target[k0 + i]) - pp).dot(w) > 0.0) << i;
+      }
+      for (; outward != 0; outward &= outward - 1) {
+        const int k = k0 + __builtin_ctz(outward);
+        const int q = adj_target[k];
+        const Vec3 e = pos(q) - pp;
+        const std::uint32_t mq = mark[q];
+        const unsigned reached = (mq & ~0xffu) == tag ? (mq & 0xffu) : 0u;
+        const unsigned fresh = unsigned(edge(p, k, q, e, w, bits, reached)) & ~reached;
+        if (fresh) {
+          mark[q] = tag | reached | fresh;
+          stack.push_back(std::uint64_t(fresh) << 32 | std::uint32_t(q));
+        }
       }
     }
   }
