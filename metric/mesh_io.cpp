@@ -276,6 +276,10 @@ using CgalPoint = CGAL::Simple_cartesian<double>::Point_3;
 struct Soup {
   std::vector<CgalPoint> points;
   std::vector<std::vector<std::size_t>> polygons;
+  /// Values of properties the metric does not read that CGAL cannot (an
+  /// ASCII PLY's 'nan' quality), read as 0; the first one and its property.
+  std::size_t zeroed_values = 0;
+  std::string zeroed_first, zeroed_property;
 };
 
 /// The same soup once checked, flat: what the mesh is built from. A nested
@@ -960,8 +964,24 @@ void check_ply_binary_body(const std::string& path, const std::string& data, con
   if (converted) converted->append(data, copied, std::string::npos);
 }
 
+/// Whether CGAL's stream input reads `w` as a value of the real type `t`: a
+/// finite number in the type's range ('nan', 'inf' and overflow fail it;
+/// underflow reads as 0 or a subnormal).
+bool ply_real_readable(std::string_view w, PlyType t) {
+  double d = 0.0;
+  if (!parse_number(w, d)) return false;
+  if (t == PlyType::f64) return std::isfinite(d);
+  const std::string s(w);
+  return std::isfinite(std::strtof(s.c_str(), nullptr));
+}
+
+/// Checks an ASCII PLY body word by word as CGAL reads it. `zeroed` gets the
+/// offsets and lengths of the values of properties the metric does not read
+/// (not x, y, z nor face indices) that CGAL could not read: not finite in
+/// their real type. Any other word that is not a number is refused.
 void check_ply_ascii_body(const std::string& path, const std::string& text, const PlyLayout& layout,
-                          std::vector<std::int64_t>& strips) {
+                          std::vector<std::int64_t>& strips, std::vector<std::pair<std::size_t, std::size_t>>& zeroed,
+                          std::string& zeroed_property) {
   TextCursor c(text, layout.body);
   // CGAL's stream input stops an integer at a '.' and then fails on the rest
   // ("CGAL could not parse it"): said here, with the item.
@@ -969,6 +989,17 @@ void check_ply_ascii_body(const std::string& path, const std::string& text, cons
     std::int64_t i = 0;
     if (!parse_integer(w, i))
       fail(path, "PLY element '" + e.name + "' item " + std::to_string(j) + ": " + shown(w) + " is not an integer");
+  };
+  // A property's value: an integer, or a real CGAL can read (else read as 0,
+  // when it is a number all the same: 'nan', 'inf', beyond the type's range).
+  auto value = [&](const PlyElement& e, std::uint64_t j, const PlyProperty& p, std::string_view w) {
+    if (ply_is_integer(p.type)) return integer(e, j, w);
+    if (ply_real_readable(w, p.type)) return;
+    double d = 0.0;  // strtod reads 'nan' and 'inf' (CGAL does not)
+    if (!parse_number(w, d))
+      fail(path, "PLY element '" + e.name + "' item " + std::to_string(j) + ": " + shown(w) + " is not a number");
+    if (zeroed.empty()) zeroed_property = p.name;
+    zeroed.push_back({std::size_t(w.data() - text.data()), w.size()});
   };
   for (const auto& e : layout.elements) {
     const bool vertex = is_vertex_element(e.name);
@@ -983,8 +1014,11 @@ void check_ply_ascii_body(const std::string& path, const std::string& text, cons
             if (!parse_number(w, d)) fail(path, "vertex " + std::to_string(j) + ": " + shown(w) + " is not a number");
             if (!std::isfinite(d))
               fail(path, "vertex " + std::to_string(j) + " has a non-finite coordinate " + shown(w));
-          } else if (ply_is_integer(p.type)) {
-            integer(e, j, w);
+            if (!ply_is_integer(p.type) && !ply_real_readable(w, p.type))
+              fail(path, "vertex " + std::to_string(j) + " has a coordinate " + shown(w) + " beyond the range of its type " +
+                             ply_type_name(p.type));
+          } else {
+            value(e, j, p, w);
           }
           continue;
         }
@@ -1000,8 +1034,8 @@ void check_ply_ascii_body(const std::string& path, const std::string& text, cons
             if (!parse_integer(v, i) || i < -1)
               fail(path, "PLY tristrips item " + std::to_string(j) + ": " + shown(v) + " is not a vertex index or -1");
             strips.push_back(i);
-          } else if (ply_is_integer(p.type)) {
-            integer(e, j, v);
+          } else {
+            value(e, j, p, v);
           }
         }
       }
@@ -1037,8 +1071,25 @@ void decode_strips(const std::string& path, const std::vector<std::int64_t>& str
 Soup load_ply(const std::string& path, std::string& data) {
   const PlyLayout layout = parse_ply_header(path, data);
   std::vector<std::int64_t> strips;
+  Soup soup;
   if (layout.format == PlyFormat::ascii) {
-    check_ply_ascii_body(path, data, layout, strips);
+    std::vector<std::pair<std::size_t, std::size_t>> zeroed;
+    check_ply_ascii_body(path, data, layout, strips, zeroed, soup.zeroed_property);
+    if (!zeroed.empty()) {
+      // One pass: each such word becomes "0".
+      soup.zeroed_values = zeroed.size();
+      soup.zeroed_first = data.substr(zeroed[0].first, zeroed[0].second);
+      std::string out;
+      out.reserve(data.size());
+      std::size_t at = 0;
+      for (const auto& [offset, length] : zeroed) {
+        out.append(data, at, offset - at);
+        out.push_back('0');
+        at = offset + length;
+      }
+      out.append(data, at, std::string::npos);
+      data.swap(out);
+    }
   } else {
     std::string body;
     check_ply_binary_body(path, data, layout, strips, layout.converted() ? &body : nullptr);
@@ -1059,7 +1110,6 @@ Soup load_ply(const std::string& path, std::string& data) {
     }
   if (layout.vertices == 0) fail(path, "has no vertices");
   if (layout.faces == 0 && strips.empty()) fail(path, "has no faces");
-  Soup soup;
   // The body checks above have seen every declared item in the file, so these
   // counts are bounded by its size.
   soup.points.reserve(static_cast<std::size_t>(layout.vertices));
@@ -2091,6 +2141,11 @@ void put_le_double(std::string& out, double v) {
 
 std::vector<std::string> LoadReport::notes() const {
   std::vector<std::string> lines;
+  if (zeroed_values)
+    lines.push_back("read " + counted(zeroed_values, "value", "values") + " of properties the metric does not use as 0 (" +
+                    shown(zeroed_value) + " of property '" + zeroed_property +
+                    (zeroed_values == 1 ? "'): not a finite number of its type" : "' first): not finite numbers of their type") +
+                    ", which CGAL cannot read");
   if (triangulated_polygons) {
     std::string line = "triangulated " + counted(triangulated_polygons, "polygon", "polygons") + " into triangles";
     std::vector<std::string> parts;
@@ -2197,6 +2252,9 @@ Mesh load_mesh(const std::string& path, LoadReport* report, const LoadOptions& o
   }
   const BoundingBox box = check_soup(path, soup);
   LoadReport local;
+  local.zeroed_values = soup.zeroed_values;
+  local.zeroed_value = soup.zeroed_first;
+  local.zeroed_property = soup.zeroed_property;
   Mesh mesh = build_mesh(path, flatten(path, std::move(soup)), box, options, local);
   if (report) *report = local;
   return mesh;

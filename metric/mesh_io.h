@@ -33,6 +33,12 @@ struct LoadReport {
   std::size_t welded_vertices = 0;       ///< with LoadOptions::weld: vertices whose faces went to an earlier one
   bool welded_copies_removed = false;    ///< with LoadOptions::drop_welded: those vertices left the vertex list
   std::size_t degenerate_triangles = 0;  ///< zero-area triangles (kept)
+  /// Values of an ASCII PLY's properties the metric does not use (not x, y,
+  /// z, nor face indices) that are not finite numbers of their type ('nan',
+  /// 'inf', beyond a float's range): CGAL cannot read them, so they are read
+  /// as 0. The first one, and its property.
+  std::size_t zeroed_values = 0;
+  std::string zeroed_value, zeroed_property;
 
   /// One human-readable line per non-zero count, e.g.
   /// "triangulated 12 polygons into triangles".

@@ -491,6 +491,56 @@ TEST_CASE("PLY integer coordinates read exactly, in ASCII and binary, every inte
         std::string::npos);
 }
 
+TEST_CASE("ASCII PLY: unused properties that CGAL cannot read are read as 0; words that are no number are refused") {
+  // MeshLab writes a quality of 'nan' where a filter has no value; CGAL's
+  // stream input fails on it, and on 'inf' and on a float beyond its range,
+  // so such files were refused as "CGAL could not parse it as PLY".
+  const std::string dir = fresh_dir("io_ply_unused");
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                           "property float z\nproperty float quality\nproperty double weight\nelement face 4\n"
+                           "property list uchar int vertex_indices\nproperty list uchar float texcoord\nend_header\n";
+  const std::string faces = "3 0 2 1 0\n3 0 1 3 2 0.5 nan\n3 1 2 3 0\n3 0 3 2 0\n";
+  write_file(dir + "/special.ply", head + "0 0 0 nan 1\n1 0 0 -inf 1e999\n0 1 0 1e39 2\n0 0 1 3.5 4\n" + faces);
+  LoadReport report;
+  const Mesh mesh = load_mesh(dir + "/special.ply", &report);
+  REQUIRE(mesh.n_vertices() == 4);
+  REQUIRE(mesh.n_faces() == 4);
+  CHECK(mesh.point(mesh.vertex_handle(2)) == Mesh::Point(0, 1, 0));
+  CHECK(mesh.point(mesh.vertex_handle(3)) == Mesh::Point(0, 0, 1));
+  // nan, -inf, 1e999 (a double's overflow), 1e39 (a float's) and the texcoord's nan.
+  CHECK(report.zeroed_values == 5);
+  CHECK(report.zeroed_value == "nan");
+  CHECK(report.zeroed_property == "quality");
+  const auto notes = report.notes();
+  CHECK(std::any_of(notes.begin(), notes.end(), [](const std::string& n) {
+    return n.find("read 5 values of properties the metric does not use as 0 ('nan' of property 'quality' first)") !=
+           std::string::npos;
+  }));
+  // The same mesh as with finite values there.
+  write_file(dir + "/finite.ply", head + "0 0 0 0 1\n1 0 0 0 0\n0 1 0 0 2\n0 0 1 3.5 4\n" +
+                                      "3 0 2 1 0\n3 0 1 3 2 0.5 0\n3 1 2 3 0\n3 0 3 2 0\n");
+  LoadReport plain;
+  const Mesh same = load_mesh(dir + "/finite.ply", &plain);
+  CHECK(plain.zeroed_values == 0);
+  for (int v = 0; v < 4; ++v) CHECK(same.point(same.vertex_handle(v)) == mesh.point(mesh.vertex_handle(v)));
+  for (int f = 0; f < 4; ++f) CHECK(corners(same, f) == corners(mesh, f));
+  // A float's largest value and an underflow are read by CGAL: nothing to say.
+  write_file(dir + "/range.ply", head + "0 0 0 3.4e38 1e-400\n1 0 0 1e-50 1\n0 1 0 1 2\n0 0 1 3.5 4\n" + faces);
+  LoadReport range;
+  load_mesh(dir + "/range.ply", &range);
+  CHECK(range.zeroed_values == 1);  // the texcoord's nan only
+  // A word that is no number at all is a broken file, refused with its item.
+  write_file(dir + "/word.ply", head + "0 0 0 abc 1\n1 0 0 1 1\n0 1 0 1 2\n0 0 1 3.5 4\n" + faces);
+  CHECK(load_error(dir + "/word.ply").find("PLY element 'vertex' item 0: 'abc' is not a number") != std::string::npos);
+  write_file(dir + "/hex.ply", head + "0 0 0 1 1\n1 0 0 1 1\n0 1 0 1 2\n0 0 1 3.5 4\n" +
+                                   "3 0 2 1 0\n3 0 1 3 1 0x1p0\n3 1 2 3 0\n3 0 3 2 0\n");
+  CHECK(load_error(dir + "/hex.ply").find("PLY element 'face' item 1: '0x1p0' is not a number") != std::string::npos);
+  // A coordinate is never replaced: beyond a float's range, it is refused.
+  write_file(dir + "/coordinate.ply", head + "0 0 0 1 1\n1e39 0 0 1 1\n0 1 0 1 2\n0 0 1 3.5 4\n" + faces);
+  CHECK(load_error(dir + "/coordinate.ply").find("vertex 1 has a coordinate '1e39' beyond the range of its type float") !=
+        std::string::npos);
+}
+
 TEST_CASE("ASCII STL: what CGAL refuses or misreads is refused with its facet and line") {
   // CGAL skips words it does not know inside a facet, so "vertex 0 0 0x1p0"
   // read as (0, 0, 0) and then skipped "x1p0": the last facet below lost its
