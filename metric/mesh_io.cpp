@@ -280,6 +280,9 @@ struct Soup {
   /// ASCII PLY's 'nan' quality), read as 0; the first one and its property.
   std::size_t zeroed_values = 0;
   std::string zeroed_first, zeroed_property;
+  /// OBJ vertices with a weight w other than 1 (ignored); the first one.
+  std::size_t weighted = 0, first_weighted = 0;
+  std::string first_weight;
 };
 
 /// The same soup once checked, flat: what the mesh is built from. A nested
@@ -1135,6 +1138,8 @@ Soup load_ply(const std::string& path, std::string& data) {
 
 struct ObjScan {
   std::size_t vertices = 0;
+  std::size_t weighted = 0, first_weighted = 0;  // vertices with a weight w other than 1, the first
+  std::string first_weight;
   std::vector<std::size_t> corners;  // resolved 0-based indices of every face, in order
   std::vector<std::size_t> sizes;    // corners of each face
 };
@@ -1196,6 +1201,16 @@ ObjScan scan_obj(const std::string& path, const std::string& text) {
         if (!std::isfinite(d))
           fail(path, "vertex " + std::to_string(scan.vertices) + " (line " + std::to_string(line_number) +
                          ") has a non-finite coordinate " + shown(words[k]));
+      }
+      // "v x y z w": w, the weight of rational curves, means nothing to a
+      // polygon; read as x y z (as CGAL, Blender and tinyobjloader do), and
+      // said when it is not 1. (Seven numbers are x y z and a colour.)
+      double w = 1.0;
+      if (words.size() == 5 && (!parse_number(words[4], w) || w != 1.0)) {
+        if (scan.weighted++ == 0) {
+          scan.first_weighted = scan.vertices;
+          scan.first_weight = std::string(words[4]);
+        }
       }
       ++scan.vertices;
     } else if (words[0] == "f") {
@@ -1280,6 +1295,9 @@ Soup load_obj(const std::string& path, std::string& text) {
   if (!ok) fail(path, "CGAL could not parse it as OBJ");
   if (soup.points.size() != scan.vertices || !same_faces(soup.polygons, scan))
     fail(path, "CGAL read its vertices or faces differently from their text");
+  soup.weighted = scan.weighted;
+  soup.first_weighted = scan.first_weighted;
+  soup.first_weight = scan.first_weight;
   return soup;
 }
 
@@ -2141,6 +2159,11 @@ void put_le_double(std::string& out, double v) {
 
 std::vector<std::string> LoadReport::notes() const {
   std::vector<std::string> lines;
+  if (weighted_vertices)
+    lines.push_back("ignored the weight w of " + counted(weighted_vertices, "vertex", "vertices") + " (" +
+                    shown(first_weight) + " at vertex " + std::to_string(first_weighted_vertex) +
+                    (weighted_vertices == 1 ? "" : " first") +
+                    "): the coordinates are read as x y z, not divided by w (w weighs rational curves, not polygons)");
   if (zeroed_values)
     lines.push_back("read " + counted(zeroed_values, "value", "values") + " of properties the metric does not use as 0 (" +
                     shown(zeroed_value) + " of property '" + zeroed_property +
@@ -2255,6 +2278,9 @@ Mesh load_mesh(const std::string& path, LoadReport* report, const LoadOptions& o
   local.zeroed_values = soup.zeroed_values;
   local.zeroed_value = soup.zeroed_first;
   local.zeroed_property = soup.zeroed_property;
+  local.weighted_vertices = soup.weighted;
+  local.first_weighted_vertex = soup.first_weighted;
+  local.first_weight = soup.first_weight;
   Mesh mesh = build_mesh(path, flatten(path, std::move(soup)), box, options, local);
   if (report) *report = local;
   return mesh;

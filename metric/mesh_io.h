@@ -39,6 +39,11 @@ struct LoadReport {
   /// as 0. The first one, and its property.
   std::size_t zeroed_values = 0;
   std::string zeroed_value, zeroed_property;
+  /// OBJ vertices written "v x y z w" with w other than 1: read as x y z (w
+  /// weighs rational curves), as CGAL, Blender and tinyobjloader read them.
+  /// The first one (0-based) and its w as written.
+  std::size_t weighted_vertices = 0, first_weighted_vertex = 0;
+  std::string first_weight;
 
   /// One human-readable line per non-zero count, e.g.
   /// "triangulated 12 polygons into triangles".

@@ -831,6 +831,30 @@ TEST_CASE("OBJ: comments after a statement, and statements continued on the next
   }
 }
 
+TEST_CASE("OBJ: a vertex weight w is read as x y z and said when it is not 1; seven numbers are a colour") {
+  const std::string dir = fresh_dir("io_obj_weight");
+  const std::string faces = "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n";
+  write_file(dir + "/w.obj", "v 0 0 0 1\nv 1 0 0 2\nv 0 1 0\nv 0 0 1 0.5\n" + faces);
+  LoadReport report;
+  const Mesh mesh = load_mesh(dir + "/w.obj", &report);
+  REQUIRE(mesh.n_vertices() == 4);
+  CHECK(mesh.point(mesh.vertex_handle(1)) == Mesh::Point(1, 0, 0));  // not divided by 2
+  CHECK(mesh.point(mesh.vertex_handle(3)) == Mesh::Point(0, 0, 1));
+  CHECK(report.weighted_vertices == 2);  // w = 1 says nothing
+  CHECK(report.first_weighted_vertex == 1);
+  CHECK(report.first_weight == "2");
+  const auto notes = report.notes();
+  CHECK(std::any_of(notes.begin(), notes.end(), [](const std::string& n) {
+    return n.find("ignored the weight w of 2 vertices ('2' at vertex 1 first)") != std::string::npos;
+  }));
+  // x y z r g b, as MeshLab and others write vertex colours: no weight.
+  write_file(dir + "/rgb.obj", "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nv 0 0 1 1 1 1\n" + faces);
+  LoadReport colours;
+  load_mesh(dir + "/rgb.obj", &colours);
+  CHECK(colours.weighted_vertices == 0);
+  CHECK(colours.notes().empty());
+}
+
 TEST_CASE("hexadecimal numbers are refused, not read as the 0 before their 'x'") {
   // strtod reads "0x1p0" as 1, CGAL's stream input as 0: the OBJ below
   // loaded with its last vertex at the origin ("1 vertex at the position of
