@@ -144,8 +144,25 @@ std::vector<double> normalise_subjects(const std::vector<std::vector<double>>& s
 
 namespace {
 
+/// Splits the record that starts at lines[li]: a quoted field may hold line
+/// breaks (RFC 4180), so the record goes on over the next lines while a quote
+/// is open; li ends at its last line. Throws "unclosed quote" with the
+/// record's first line when the file ends first.
+void split_record(const std::string& path, const std::vector<std::string>& lines, std::size_t& li, char delim,
+                  std::vector<std::string>& out) {
+  const std::size_t first = li;
+  if (split_line(lines[li], delim, out)) return;
+  std::string record = lines[li];
+  do {
+    if (li + 1 == lines.size()) throw Error(path + ":" + std::to_string(first + 1) + ": unclosed quote");
+    record += '\n';
+    record += lines[++li];
+  } while (!split_line(record, delim, out));
+}
+
 /// A CSV file split into fields: the header and the data rows with their
-/// 1-based line numbers. Blank lines and lines starting with '#' are skipped;
+/// 1-based line numbers (of a row's first line). Blank lines and lines
+/// starting with '#' are skipped (outside quoted fields);
 /// a UTF-8 byte order mark is dropped; the delimiter is the commonest of ',',
 /// ';' and tab in the header. Throws msdm::Error naming the file and line.
 struct CsvTable {
@@ -179,16 +196,17 @@ CsvTable read_table(const std::string& path) {
     if (c > best) best = c, delim = d;
   }
   CsvTable table;
-  if (!split_line(header_line, delim, table.header)) throw Error(path + ":" + std::to_string(h + 1) + ": unclosed quote");
+  split_record(path, lines, h, delim, table.header);
   std::vector<std::string> f;
   for (std::size_t li = h + 1; li < lines.size(); ++li) {
     const std::string t = trim(lines[li]);
     if (t.empty() || t[0] == '#') continue;
     const std::string where = path + ":" + std::to_string(li + 1) + ": ";
-    if (!split_line(lines[li], delim, f)) throw Error(where + "unclosed quote");
+    const std::size_t first = li;
+    split_record(path, lines, li, delim, f);
     if (f.size() != table.header.size())
       throw Error(where + std::to_string(f.size()) + " fields, the header has " + std::to_string(table.header.size()));
-    table.rows.emplace_back(static_cast<int>(li + 1), f);
+    table.rows.emplace_back(static_cast<int>(first + 1), f);
   }
   return table;
 }

@@ -239,6 +239,34 @@ TEST_CASE("score files: the default layout, subject columns, and other databases
   CHECK(error_of([] { parse_column_map("mos"); }).find("KEY=NAME") != std::string::npos);
 }
 
+TEST_CASE("score files: a quoted field may hold line breaks (RFC 4180)") {
+  // A study's export with a free-text column: the note of the first row runs
+  // over three lines, one of them empty and one starting with '#', which
+  // outside quotes would be a blank and a comment line. Before, the row was
+  // refused as "unclosed quote".
+  const std::string d = fresh_dir("scores_multiline");
+  write_file(d + "/s.csv",
+             "reference,test,mos,\"note\nof the rater\"\r\n"
+             "a.off,b.off,0.25,\"blurry\r\n\r\n# at the ear, \"\"faint\"\"\"\r\n"
+             "a.off,c.off,0.75,plain\r\n");
+  const ScoreFile f = read_scores(d + "/s.csv");
+  REQUIRE(f.rows.size() == 2);
+  CHECK(f.rows[0].test == "b.off");
+  CHECK(f.rows[0].mos == 0.25);
+  CHECK(f.rows[0].line == 3);  // the header takes lines 1 and 2
+  CHECK(f.rows[1].test == "c.off");
+  CHECK(f.rows[1].mos == 0.75);
+  CHECK(f.rows[1].line == 6);
+  // A row's errors name its first line; a quote left open names where it opened.
+  auto err = [&](const std::string& text) {
+    write_file(d + "/bad.csv", text);
+    return error_of([&] { read_scores(d + "/bad.csv"); });
+  };
+  const std::string p = d + "/bad.csv";
+  CHECK(err("reference,test,mos,note\na,b,high,\"x\ny\"\n") == p + ":2: mos 'high' is not a finite number");
+  CHECK(err("reference,test,mos,note\na,b,0.5,x\na,c,0.5,\"open\nstill\n") == p + ":3: unclosed quote");
+}
+
 TEST_CASE("bad score files are refused with the line number") {
   const std::string d = fresh_dir("scores_bad");
   auto err = [&](const std::string& text) {
