@@ -150,6 +150,21 @@ TEST_CASE("exit codes: 2 for usage errors, 1 for bad input") {
   CHECK(lines_of(err) == 1);
 }
 
+TEST_CASE("an error is one line even when a name or a field holds a line break") {
+  // Linux allows any byte but '/' and NUL in a file name, and a quoted CSV
+  // field may hold line breaks: both went into the message as they were.
+  std::string err;
+  CHECK(test::run_tool("compare \"/nonexistent/a\nb\r.off\" \"" + files().same + "\"", nullptr, &err) == 1);
+  CHECK(lines_of(err) == 1);
+  CHECK(err.find("/nonexistent/a\\nb\\r.off") != std::string::npos);
+  const std::string scores = test::temp_path("cli_multiline_scores.csv");
+  std::ofstream(scores) << "reference,test,mos\n\"a\nb.off\",c.off,0.5\n\"a\nb.off\",d.off,0.7\n";
+  CHECK(test::run_tool("calibrate \"" + scores + "\" --no-cache", nullptr, &err) == 1);
+  CHECK(lines_of(err) == 1);
+  CHECK(err.find(".csv:2: ") != std::string::npos);
+  CHECK(err.find("/a\\nb.off: cannot open") != std::string::npos);  // resolved against the CSV's folder
+}
+
 TEST_CASE("numbers that are not finite, or negative for an unsigned option, are refused as usage errors, naming the option") {
   // CLI11 reads "nan" and "inf" as numbers; NAN is also the budgets' "not
   // given", so "--max-msdm2 nan" used to be reported as a missing budget, and

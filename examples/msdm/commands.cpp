@@ -57,7 +57,27 @@ const CLI::Validator& non_negative_number() {
   return check;
 }
 
-void note(const std::string& text) { std::cerr << "msdm: note: " << text << "\n"; }
+std::string one_line(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else if (c == '\t') out += "\\t";
+    else if (u < 0x20 || u == 0x7f) {
+      static const char digits[] = "0123456789abcdef";
+      out += "\\x";
+      out += digits[u >> 4];
+      out += digits[u & 15];
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+void note(const std::string& text) { std::cerr << "msdm: note: " << one_line(text) << "\n"; }
 
 void check_stl_output(const std::string& output, const Mesh& input) {
   if (!is_stl_path(output)) return;

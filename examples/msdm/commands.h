@@ -55,7 +55,11 @@ const CLI::Validator& finite_number();
 const CLI::Validator& positive_number();
 const CLI::Validator& non_negative_number();
 
-/// Prints a note about the input on stderr ("msdm: note: ...").
+/// `text` as one line: line breaks and other control characters (from a
+/// file name, or a CSV field that holds a line break) written as escapes
+/// (\n, \r, \t, \xHH), so that an error or a note is always one line.
+std::string one_line(const std::string& text);
+/// Prints a note about the input on stderr ("msdm: note: ...", one line).
 void note(const std::string& text);
 
 /// A command's JSON object as one line of text. Bytes of a path that are not

@@ -32,8 +32,8 @@ int main(int argc, char** argv) {
         if (c->get_name() == argv[i]) next = c;
       }
       if (!next) {
-        std::cerr << "msdm: usage: unknown command '" << path << argv[i] << "' (" << path << "commands: " << names
-                  << ")\n";
+        std::cerr << "msdm: usage: unknown command '" << path << one_line(argv[i]) << "' (" << path
+                  << "commands: " << names << ")\n";
         return 2;
       }
       path += next->get_name() + " ";
@@ -56,16 +56,16 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("watermark")) return watermark();
     return 2;
   } catch (const UsageError& e) {
-    std::cerr << "msdm: usage: " << e.what() << "\n";
+    std::cerr << "msdm: usage: " << one_line(e.what()) << "\n";
     return 2;
   } catch (const msdm::Error& e) {
-    std::cerr << "msdm: error: " << e.what() << "\n";
+    std::cerr << "msdm: error: " << one_line(e.what()) << "\n";
     return 1;
   } catch (const std::bad_alloc&) {
     std::cerr << "msdm: error: out of memory\n";
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << "msdm: error: " << e.what() << "\n";
+    std::cerr << "msdm: error: " << one_line(e.what()) << "\n";
     return 1;
   }
 }

@@ -157,7 +157,7 @@ int run(const SimplifyCli& o) {
 
 std::function<int()> add_simplify(CLI::App& app) {
   auto o = std::make_shared<SimplifyCli>();
-  CLI::App* c = app.add_subcommand("simplify", "decimate as far as a perceptual budget allows (or to a count)");
+  CLI::App* c = app.add_subcommand("simplify", "Decimate as far as a perceptual budget allows (or to a count)");
   c->add_option("IN", o->input, "input mesh: OFF, PLY, OBJ or STL")->required();
   c->add_option("OUT", o->output, "output mesh (format by extension)")->required();
   add_budget_limits(*c, o->budget);
