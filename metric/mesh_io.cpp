@@ -276,13 +276,9 @@ using CgalPoint = CGAL::Simple_cartesian<double>::Point_3;
 struct Soup {
   std::vector<CgalPoint> points;
   std::vector<std::vector<std::size_t>> polygons;
-  /// Values of properties the metric does not read that CGAL cannot (an
-  /// ASCII PLY's 'nan' quality), read as 0; the first one and its property.
-  std::size_t zeroed_values = 0;
-  std::string zeroed_first, zeroed_property;
-  /// OBJ vertices with a weight w other than 1 (ignored); the first one.
-  std::size_t weighted = 0, first_weighted = 0;
-  std::string first_weight;
+  /// What the format's reader noted (LoadReport's zeroed PLY values and OBJ
+  /// weights); the rest of the report is build_mesh's.
+  LoadReport report;
 };
 
 /// The same soup once checked, flat: what the mesh is built from. A nested
@@ -1077,11 +1073,11 @@ Soup load_ply(const std::string& path, std::string& data) {
   Soup soup;
   if (layout.format == PlyFormat::ascii) {
     std::vector<std::pair<std::size_t, std::size_t>> zeroed;
-    check_ply_ascii_body(path, data, layout, strips, zeroed, soup.zeroed_property);
+    check_ply_ascii_body(path, data, layout, strips, zeroed, soup.report.zeroed_property);
     if (!zeroed.empty()) {
       // One pass: each such word becomes "0".
-      soup.zeroed_values = zeroed.size();
-      soup.zeroed_first = data.substr(zeroed[0].first, zeroed[0].second);
+      soup.report.zeroed_values = zeroed.size();
+      soup.report.zeroed_value = data.substr(zeroed[0].first, zeroed[0].second);
       std::string out;
       out.reserve(data.size());
       std::size_t at = 0;
@@ -1295,9 +1291,9 @@ Soup load_obj(const std::string& path, std::string& text) {
   if (!ok) fail(path, "CGAL could not parse it as OBJ");
   if (soup.points.size() != scan.vertices || !same_faces(soup.polygons, scan))
     fail(path, "CGAL read its vertices or faces differently from their text");
-  soup.weighted = scan.weighted;
-  soup.first_weighted = scan.first_weighted;
-  soup.first_weight = scan.first_weight;
+  soup.report.weighted_vertices = scan.weighted;
+  soup.report.first_weighted_vertex = scan.first_weighted;
+  soup.report.first_weight = scan.first_weight;
   return soup;
 }
 
@@ -2274,13 +2270,7 @@ Mesh load_mesh(const std::string& path, LoadReport* report, const LoadOptions& o
       break;
   }
   const BoundingBox box = check_soup(path, soup);
-  LoadReport local;
-  local.zeroed_values = soup.zeroed_values;
-  local.zeroed_value = soup.zeroed_first;
-  local.zeroed_property = soup.zeroed_property;
-  local.weighted_vertices = soup.weighted;
-  local.first_weighted_vertex = soup.first_weighted;
-  local.first_weight = soup.first_weight;
+  LoadReport local = std::move(soup.report);
   Mesh mesh = build_mesh(path, flatten(path, std::move(soup)), box, options, local);
   if (report) *report = local;
   return mesh;
