@@ -974,10 +974,40 @@ bool ply_real_readable(std::string_view w, PlyType t) {
   return std::isfinite(std::strtof(s.c_str(), nullptr));
 }
 
+/// Whether CGAL's stream input reads the integer `w` as a value of the
+/// integer type `t`: char and uchar go through an int; an unsigned type takes
+/// a '-' and wraps, as strtoul does (measured on CGAL 5.5).
+bool ply_integer_readable(std::string_view w, PlyType t) {
+  std::int64_t i = 0;
+  if (!parse_integer(w, i)) return false;
+  switch (t) {
+    case PlyType::i8:
+    case PlyType::u8:
+    case PlyType::i32:
+      return i >= std::numeric_limits<std::int32_t>::min() && i <= std::numeric_limits<std::int32_t>::max();
+    case PlyType::i16:
+      return i >= -32768 && i <= 32767;
+    case PlyType::u16:
+      return i >= -65535 && i <= 65535;
+    case PlyType::u32:
+      return i >= -4294967295LL && i <= 4294967295LL;
+    default:
+      return true;
+  }
+}
+
+/// An integer as written, whatever its size: an optional sign and digits.
+bool integer_word(std::string_view w) {
+  if (!w.empty() && (w[0] == '+' || w[0] == '-')) w.remove_prefix(1);
+  return !w.empty() && std::all_of(w.begin(), w.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
 /// Checks an ASCII PLY body word by word as CGAL reads it. `zeroed` gets the
 /// offsets and lengths of the values of properties the metric does not read
-/// (not x, y, z nor face indices) that CGAL could not read: not finite in
-/// their real type. Any other word that is not a number is refused.
+/// (not x, y, z nor face indices) that CGAL could not read as their type: a
+/// real that is not finite in it, an integer beyond its range. A face index
+/// beyond an int is refused as the vertex it refers to, and any other word
+/// that is not a number as such.
 void check_ply_ascii_body(const std::string& path, const std::string& text, const PlyLayout& layout,
                           std::vector<std::int64_t>& strips, std::vector<std::pair<std::size_t, std::size_t>>& zeroed,
                           std::string& zeroed_property) {
@@ -992,11 +1022,18 @@ void check_ply_ascii_body(const std::string& path, const std::string& text, cons
   // A property's value: an integer, or a real CGAL can read (else read as 0,
   // when it is a number all the same: 'nan', 'inf', beyond the type's range).
   auto value = [&](const PlyElement& e, std::uint64_t j, const PlyProperty& p, std::string_view w) {
-    if (ply_is_integer(p.type)) return integer(e, j, w);
-    if (ply_real_readable(w, p.type)) return;
-    double d = 0.0;  // strtod reads 'nan' and 'inf' (CGAL does not)
-    if (!parse_number(w, d))
-      fail(path, "PLY element '" + e.name + "' item " + std::to_string(j) + ": " + shown(w) + " is not a number");
+    if (ply_is_integer(p.type)) {
+      if (ply_integer_readable(w, p.read_as ? *p.read_as : p.type)) return;
+      if (!integer_word(w)) return integer(e, j, w);
+      if (is_face_element(e.name) && p.list && (p.name == "vertex_indices" || p.name == "vertex_index"))
+        fail(path, "face " + std::to_string(j) + " refers to vertex " + std::string(w) + ", but the file has " +
+                       std::to_string(layout.vertices) + " vertices");
+    } else {
+      if (ply_real_readable(w, p.type)) return;
+      double d = 0.0;  // strtod reads 'nan' and 'inf' (CGAL does not)
+      if (!parse_number(w, d))
+        fail(path, "PLY element '" + e.name + "' item " + std::to_string(j) + ": " + shown(w) + " is not a number");
+    }
     if (zeroed.empty()) zeroed_property = p.name;
     zeroed.push_back({std::size_t(w.data() - text.data()), w.size()});
   };
@@ -2163,8 +2200,8 @@ std::vector<std::string> LoadReport::notes() const {
   if (zeroed_values)
     lines.push_back("read " + counted(zeroed_values, "value", "values") + " of properties the metric does not use as 0 (" +
                     shown(zeroed_value) + " of property '" + zeroed_property +
-                    (zeroed_values == 1 ? "'): not a finite number of its type" : "' first): not finite numbers of their type") +
-                    ", which CGAL cannot read");
+                    (zeroed_values == 1 ? "'): CGAL cannot read it as its type" : "' first): CGAL cannot read them as their type") +
+                    " (not finite, or beyond its range)");
   if (triangulated_polygons) {
     std::string line = "triangulated " + counted(triangulated_polygons, "polygon", "polygons") + " into triangles";
     std::vector<std::string> parts;

@@ -34,9 +34,9 @@ struct LoadReport {
   bool welded_copies_removed = false;    ///< with LoadOptions::drop_welded: those vertices left the vertex list
   std::size_t degenerate_triangles = 0;  ///< zero-area triangles (kept)
   /// Values of an ASCII PLY's properties the metric does not use (not x, y,
-  /// z, nor face indices) that are not finite numbers of their type ('nan',
-  /// 'inf', beyond a float's range): CGAL cannot read them, so they are read
-  /// as 0. The first one, and its property.
+  /// z, nor face indices) that CGAL cannot read as their type ('nan', 'inf',
+  /// a real beyond a float's range, an integer beyond a short's or an int's):
+  /// read as 0. The first one, and its property.
   std::size_t zeroed_values = 0;
   std::string zeroed_value, zeroed_property;
   /// OBJ vertices written "v x y z w" with w other than 1: read as x y z (w

@@ -535,6 +535,29 @@ TEST_CASE("ASCII PLY: unused properties that CGAL cannot read are read as 0; wor
   write_file(dir + "/hex.ply", head + "0 0 0 1 1\n1 0 0 1 1\n0 1 0 1 2\n0 0 1 3.5 4\n" +
                                    "3 0 2 1 0\n3 0 1 3 1 0x1p0\n3 1 2 3 0\n3 0 3 2 0\n");
   CHECK(load_error(dir + "/hex.ply").find("PLY element 'face' item 1: '0x1p0' is not a number") != std::string::npos);
+  // Integers beyond what CGAL reads as their type (char and uchar through an
+  // int; short; an unsigned type wraps a '-', as strtoul does): read as 0 in
+  // a property the metric does not use, refused as a vertex in a face.
+  const std::string ints = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                           "property float z\nproperty short s\nproperty uchar c\nproperty uint u\nelement face 4\n"
+                           "property list uchar int vertex_indices\nend_header\n";
+  const std::string ifaces = "3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n";
+  write_file(dir + "/ints.ply", ints + "0 0 0 32767 300 -1\n1 0 0 -32768 -300 4294967295\n0 1 0 0 0 0\n0 0 1 0 0 0\n" +
+                                    ifaces);
+  LoadReport fits;
+  load_mesh(dir + "/ints.ply", &fits);
+  CHECK(fits.zeroed_values == 0);
+  write_file(dir + "/big_ints.ply", ints + "0 0 0 32768 2147483648 -4294967296\n1 0 0 0 0 0\n0 1 0 0 0 0\n0 0 1 0 0 0\n" +
+                                        ifaces);
+  LoadReport big;
+  CHECK(load_mesh(dir + "/big_ints.ply", &big).n_faces() == 4);
+  CHECK(big.zeroed_values == 3);
+  CHECK(big.zeroed_value == "32768");
+  CHECK(big.zeroed_property == "s");
+  write_file(dir + "/big_index.ply", ints + "0 0 0 0 0 0\n1 0 0 0 0 0\n0 1 0 0 0 0\n0 0 1 0 0 0\n" +
+                                         "3 0 2 1\n3 0 1 99999999999\n3 1 2 3\n3 0 3 2\n");
+  CHECK(load_error(dir + "/big_index.ply").find("face 1 refers to vertex 99999999999, but the file has 4 vertices") !=
+        std::string::npos);
   // A coordinate is never replaced: beyond a float's range, it is refused.
   write_file(dir + "/coordinate.ply", head + "0 0 0 1 1\n1e39 0 0 1 1\n0 1 0 1 2\n0 0 1 3.5 4\n" + faces);
   CHECK(load_error(dir + "/coordinate.ply").find("vertex 1 has a coordinate '1e39' beyond the range of its type float") !=
