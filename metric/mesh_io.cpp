@@ -751,6 +751,12 @@ bool is_strip_element(const std::string& n) { return n == "tristrips"; }
 bool is_strip_list(const PlyElement& e, const PlyProperty& p) {
   return is_strip_element(e.name) && p.list && p.name == "vertex_indices";
 }
+/// The names a face's list of vertex indices goes by.
+constexpr const char* kFaceIndexNames[] = {"vertex_indices", "vertex_index"};
+bool is_face_index_list(const PlyElement& e, const PlyProperty& p) {
+  return is_face_element(e.name) && p.list &&
+         std::any_of(std::begin(kFaceIndexNames), std::end(kFaceIndexNames), [&](const char* n) { return p.name == n; });
+}
 
 /// The header, read line by line as CGAL's PLY_reader::init does, refusing
 /// what would make CGAL misread the body or dereference null.
@@ -860,7 +866,7 @@ PlyLayout parse_ply_header(const std::string& path, const std::string& text) {
   if (face) {
     PlyProperty* indices = nullptr;
     PlyProperty* narrow = nullptr;
-    for (const char* n : {"vertex_indices", "vertex_index"}) {
+    for (const char* n : kFaceIndexNames) {
       PlyProperty* p = face->find(n);
       if (p && p->list && (p->type == PlyType::i32 || p->type == PlyType::u32) && !indices) indices = p;
       if (p && p->list && ply_is_integer(p->type) && ply_size(p->type) < 4 && !narrow) narrow = p;
@@ -963,15 +969,15 @@ void check_ply_binary_body(const std::string& path, const std::string& data, con
   if (converted) converted->append(data, copied, std::string::npos);
 }
 
-/// Whether CGAL's stream input reads `w` as a value of the real type `t`: a
-/// finite number in the type's range ('nan', 'inf' and overflow fail it;
-/// underflow reads as 0 or a subnormal).
-bool ply_real_readable(std::string_view w, PlyType t) {
-  double d = 0.0;
-  if (!parse_number(w, d)) return false;
-  if (t == PlyType::f64) return std::isfinite(d);
-  const std::string s(w);
-  return std::isfinite(std::strtof(s.c_str(), nullptr));
+/// Whether CGAL's stream input reads the number `w` (parsed as the double d)
+/// as a value of the real type `t`: finite in the type's range ('nan', 'inf'
+/// and overflow fail it; underflow reads as 0 or a subnormal). Only a float
+/// at the edge of its range is parsed again, as CGAL rounds it.
+bool ply_real_readable(std::string_view w, double d, PlyType t) {
+  if (!std::isfinite(d)) return false;
+  if (t == PlyType::f64 || std::fabs(d) < 3.4e38) return true;  // FLT_MAX is 3.40282347e38
+  if (std::fabs(d) > 3.5e38) return false;
+  return std::isfinite(std::strtof(std::string(w).c_str(), nullptr));
 }
 
 /// Whether CGAL's stream input reads the integer `w` as a value of the
@@ -1012,27 +1018,23 @@ void check_ply_ascii_body(const std::string& path, const std::string& text, cons
                           std::vector<std::int64_t>& strips, std::vector<std::pair<std::size_t, std::size_t>>& zeroed,
                           std::string& zeroed_property) {
   TextCursor c(text, layout.body);
-  // CGAL's stream input stops an integer at a '.' and then fails on the rest
-  // ("CGAL could not parse it"): said here, with the item.
-  auto integer = [&](const PlyElement& e, std::uint64_t j, std::string_view w) {
-    std::int64_t i = 0;
-    if (!parse_integer(w, i))
-      fail(path, "PLY element '" + e.name + "' item " + std::to_string(j) + ": " + shown(w) + " is not an integer");
-  };
   // A property's value: an integer, or a real CGAL can read (else read as 0,
   // when it is a number all the same: 'nan', 'inf', beyond the type's range).
   auto value = [&](const PlyElement& e, std::uint64_t j, const PlyProperty& p, std::string_view w) {
     if (ply_is_integer(p.type)) {
       if (ply_integer_readable(w, p.read_as ? *p.read_as : p.type)) return;
-      if (!integer_word(w)) return integer(e, j, w);
-      if (is_face_element(e.name) && p.list && (p.name == "vertex_indices" || p.name == "vertex_index"))
+      // CGAL's stream input stops an integer at a '.' and then fails on the
+      // rest ("CGAL could not parse it"): said here, with the item.
+      if (!integer_word(w))
+        fail(path, "PLY element '" + e.name + "' item " + std::to_string(j) + ": " + shown(w) + " is not an integer");
+      if (is_face_index_list(e, p))
         fail(path, "face " + std::to_string(j) + " refers to vertex " + std::string(w) + ", but the file has " +
                        std::to_string(layout.vertices) + " vertices");
     } else {
-      if (ply_real_readable(w, p.type)) return;
       double d = 0.0;  // strtod reads 'nan' and 'inf' (CGAL does not)
       if (!parse_number(w, d))
         fail(path, "PLY element '" + e.name + "' item " + std::to_string(j) + ": " + shown(w) + " is not a number");
+      if (ply_real_readable(w, d, p.type)) return;
     }
     if (zeroed.empty()) zeroed_property = p.name;
     zeroed.push_back({std::size_t(w.data() - text.data()), w.size()});
@@ -1050,7 +1052,7 @@ void check_ply_ascii_body(const std::string& path, const std::string& text, cons
             if (!parse_number(w, d)) fail(path, "vertex " + std::to_string(j) + ": " + shown(w) + " is not a number");
             if (!std::isfinite(d))
               fail(path, "vertex " + std::to_string(j) + " has a non-finite coordinate " + shown(w));
-            if (!ply_is_integer(p.type) && !ply_real_readable(w, p.type))
+            if (!ply_is_integer(p.type) && !ply_real_readable(w, d, p.type))
               fail(path, "vertex " + std::to_string(j) + " has a coordinate " + shown(w) + " beyond the range of its type " +
                              ply_type_name(p.type));
           } else {
@@ -1171,8 +1173,7 @@ Soup load_ply(const std::string& path, std::string& data) {
 
 struct ObjScan {
   std::size_t vertices = 0;
-  std::size_t weighted = 0, first_weighted = 0;  // vertices with a weight w other than 1, the first
-  std::string first_weight;
+  LoadReport report;  // the weights it noted (weighted_vertices, ...)
   std::vector<std::size_t> corners;  // resolved 0-based indices of every face, in order
   std::vector<std::size_t> sizes;    // corners of each face
 };
@@ -1240,9 +1241,9 @@ ObjScan scan_obj(const std::string& path, const std::string& text) {
       // said when it is not 1. (Seven numbers are x y z and a colour.)
       double w = 1.0;
       if (words.size() == 5 && (!parse_number(words[4], w) || w != 1.0)) {
-        if (scan.weighted++ == 0) {
-          scan.first_weighted = scan.vertices;
-          scan.first_weight = std::string(words[4]);
+        if (scan.report.weighted_vertices++ == 0) {
+          scan.report.first_weighted_vertex = scan.vertices;
+          scan.report.first_weight = std::string(words[4]);
         }
       }
       ++scan.vertices;
@@ -1328,9 +1329,7 @@ Soup load_obj(const std::string& path, std::string& text) {
   if (!ok) fail(path, "CGAL could not parse it as OBJ");
   if (soup.points.size() != scan.vertices || !same_faces(soup.polygons, scan))
     fail(path, "CGAL read its vertices or faces differently from their text");
-  soup.report.weighted_vertices = scan.weighted;
-  soup.report.first_weighted_vertex = scan.first_weighted;
-  soup.report.first_weight = scan.first_weight;
+  soup.report = scan.report;
   return soup;
 }
 

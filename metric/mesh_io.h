@@ -76,7 +76,9 @@ struct LoadOptions {
 /// turned (LoadReport::turned_faces). A leading UTF-8 byte-order mark is
 /// skipped and classic Mac line ends are read as line ends; PLY triangle
 /// strips (`tristrips`), integer coordinates and face indices of any integer
-/// type are read. Throws msdm::Error (one line naming the file) when the path
+/// type are read; values of an ASCII PLY's unused properties that CGAL cannot
+/// read are read as 0, and OBJ vertex weights ignored (both said in the
+/// report). Throws msdm::Error (one line naming the file) when the path
 /// cannot be read, the file is empty, truncated or malformed, a face index is
 /// out of range, a coordinate is NaN, infinite or not a decimal number, or no
 /// face, or no face of non-zero area, is left.

@@ -257,14 +257,6 @@ TEST_CASE("score files: a quoted field may hold line breaks (RFC 4180)") {
   CHECK(f.rows[1].test == "c.off");
   CHECK(f.rows[1].mos == 0.75);
   CHECK(f.rows[1].line == 6);
-  // A row's errors name its first line; a quote left open names where it opened.
-  auto err = [&](const std::string& text) {
-    write_file(d + "/bad.csv", text);
-    return error_of([&] { read_scores(d + "/bad.csv"); });
-  };
-  const std::string p = d + "/bad.csv";
-  CHECK(err("reference,test,mos,note\na,b,high,\"x\ny\"\n") == p + ":2: mos 'high' is not a finite number");
-  CHECK(err("reference,test,mos,note\na,b,0.5,x\na,c,0.5,\"open\nstill\n") == p + ":3: unclosed quote");
 }
 
 TEST_CASE("bad score files are refused with the line number") {
@@ -280,6 +272,10 @@ TEST_CASE("bad score files are refused with the line number") {
   CHECK(err("reference,test,mos\na,b,nan\n").find(p + ":2:") == 0);
   CHECK(err("reference,test,mos\n,b,0.3\n") == p + ":2: empty reference");
   CHECK(err("reference,test,mos\n\"a,b,0.3\n") == p + ":2: unclosed quote");
+  // A row whose quoted field holds a line break: its errors name its first
+  // line, and a quote left open the line it opened on.
+  CHECK(err("reference,test,mos,note\na,b,high,\"x\ny\"\n") == p + ":2: mos 'high' is not a finite number");
+  CHECK(err("reference,test,mos,note\na,b,0.5,x\na,c,0.5,\"open\nstill\n") == p + ":3: unclosed quote");
   CHECK(err("reference,test,subject_1\na,b,x\n").find(p + ":2: subject_1 'x'") == 0);
   CHECK(err("ref,test,mos\na,b,0.3\n").find("--columns reference=NAME") != std::string::npos);
   // A long header is named by its first 12 columns.
