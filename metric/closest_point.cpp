@@ -24,6 +24,7 @@
 // the search evaluates every triangle that could lie within the tolerance
 // (the pruning bound includes tol), not only the first minimum it meets.
 #include "metric/closest_point.h"
+#include "metric/morton.h"
 #include "metric/parallel.h"
 
 #include <Eigen/Geometry>
@@ -133,29 +134,6 @@ struct Member {
   int face;
   double radius;
 };
-
-// Interleaves the low 21 bits of x with two zero bits between each.
-std::uint64_t spread_bits(std::uint64_t x) {
-  x &= 0x1fffff;
-  x = (x | x << 32) & 0x1f00000000ffffULL;
-  x = (x | x << 16) & 0x1f0000ff0000ffULL;
-  x = (x | x << 8) & 0x100f00f00f00f00fULL;
-  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
-  x = (x | x << 2) & 0x1249249249249249ULL;
-  return x;
-}
-
-// 63-bit Morton (Z-order) code of p in the box [lo, lo + extent]; only used to
-// order work for memory locality, never for results.
-std::uint64_t morton_code(const Vec3& p, const Vec3& lo, const Vec3& extent) {
-  std::uint64_t code = 0;
-  for (int k = 0; k < 3; ++k) {
-    const double t = (p[k] - lo[k]) / extent[k];
-    const std::uint64_t cell = t > 0.0 ? std::uint64_t(std::min(t, 1.0) * 2097151.0) : 0;  // NaN -> 0
-    code |= spread_bits(cell) << k;
-  }
-  return code;
-}
 
 // nanoflann dataset: the sphere centres of one radius class, xyz interleaved.
 struct CentreCloud {
@@ -491,20 +469,10 @@ std::vector<SurfacePoint> closest_points(const ClosestPointIndex& index, const s
   // queries then touch the same tree nodes and triangles, which keeps them in
   // cache (about 3x faster on queries given in random order). Each query is
   // independent, so neither this order nor the schedule changes any result.
-  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-  for (const Vec3& q : queries)
-    if (q.allFinite()) {
-      lo = lo.cwiseMin(q);
-      hi = hi.cwiseMax(q);
-    }
-  const Vec3 extent = (hi - lo).cwiseMax(Vec3::Constant(std::numeric_limits<double>::min()));
-  std::vector<std::pair<std::uint64_t, std::uint64_t>> order(queries.size());
-#pragma omp parallel for num_threads(n_threads) schedule(static)
-  for (std::int64_t i = 0; i < n; ++i) order[i] = {morton_code(queries[i], lo, extent), std::uint64_t(i)};
-  std::sort(order.begin(), order.end());
+  const std::vector<int> order = morton_order(int(n), [&queries](int i) -> const Vec3& { return queries[i]; });
 #pragma omp parallel for num_threads(n_threads) schedule(dynamic, 256)
   for (std::int64_t i = 0; i < n; ++i) {
-    const std::uint64_t k = order[i].second;
+    const int k = order[i];
     out[k] = index.closest(queries[k]);
   }
   return out;

@@ -129,7 +129,10 @@ std::vector<PrincipalCurvatures> principal_curvatures(const Surface& s, double r
   {
     FloodScratch scratch;
 #pragma omp for schedule(dynamic, 512)
-    for (int v = 0; v < n; ++v) out[v] = vertex_curvature(s, v, r, scratch);
+    for (int i = 0; i < n; ++i) {
+      const int v = s.vertex_in_locality_order(i);
+      out[v] = vertex_curvature(s, v, r, scratch);
+    }
   }
   return out;
 }
@@ -153,7 +156,8 @@ void curvature_fields(const Surface& s, const std::vector<double>& radii, double
     FloodScratch scratch;
     std::vector<PrincipalCurvatures> c(count);
 #pragma omp for schedule(dynamic, 512)
-    for (int v = 0; v < n; ++v) {
+    for (int i = 0; i < n; ++i) {
+      const int v = s.vertex_in_locality_order(i);
       vertex_curvatures(s, v, radii.data(), count, scratch, c.data());
       for (int j = 0; j < count; ++j) out[v * vertex_stride + j * radius_stride] = curvature_scalar(c[j], maxdim);
     }

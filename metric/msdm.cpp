@@ -612,7 +612,8 @@ MsdmResult msdm(const Surface& x, const Surface& y, const MsdmOptions& opt) {
   {
     detail::MsdmScratch sc;
 #pragma omp for schedule(dynamic, 128)
-    for (int v = 0; v < nv; ++v) {
+    for (int i = 0; i < nv; ++i) {
+      const int v = x.vertex_in_locality_order(i);
       if (x.isolated(v) || (!opt.project && y.isolated(v))) continue;
       const detail::MsdmTerms t = detail::msdm_terms(x, kx, y, ky, v, opt.project ? &proj[v] : nullptr, rw, sigma, sc);
       L3[v] = t.L3;

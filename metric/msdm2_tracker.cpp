@@ -109,7 +109,8 @@ void Msdm2Tracker::full_evaluation() {
     std::vector<WindowPoint>& point = win.points();
     const ClosestPointIndex& index = *m.index;
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1024)
-    for (int v = 0; v < nv; ++v) {
+    for (int i = 0; i < nv; ++i) {
+      const int v = d.vertex_in_locality_order(i);
       const SurfacePoint sp = index.closest(d.points[v]);
       m.face[v] = sp.face;
       point[v] = {d.points[v], sp.point};

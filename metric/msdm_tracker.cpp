@@ -109,7 +109,8 @@ void MsdmTracker::full_evaluation() {
   {
     detail::MsdmScratch& sc = m.scratch[omp_get_thread_num()];
 #pragma omp for schedule(dynamic, 128)
-    for (int v = 0; v < nv; ++v) {
+    for (int i = 0; i < nv; ++i) {
+      const int v = m.x.vertex_in_locality_order(i);
       if (!m.counted(v)) continue;
       SurfacePoint sp;
       sp.face = m.proj->face(v);

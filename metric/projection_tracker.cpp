@@ -1,5 +1,6 @@
 #include "metric/projection_tracker.h"
 
+#include "metric/morton.h"
 #include "metric/vertex_grid.h"
 
 #include <omp.h>
@@ -47,8 +48,12 @@ void ProjectionTracker::project_all() {
   point_.assign(nq, Vec3::Zero());
   distance_.assign(nq, 0.0);
   const DynamicClosestPoint& index = *index_;
+  // The queries in Morton order of their positions: neighbouring queries
+  // share the search's tree nodes and triangles in the caches.
+  const std::vector<int> order = morton_order(nq, [this](int q) -> const Vec3& { return queries_[q]; });
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 1024)
-  for (int q = 0; q < nq; ++q) {
+  for (int i = 0; i < nq; ++i) {
+    const int q = order[i];
     const SurfacePoint sp = index.closest(queries_[q]);
     face_[q] = sp.face;
     point_[q] = sp.point;

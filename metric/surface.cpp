@@ -1,5 +1,7 @@
 #include "metric/surface.h"
 
+#include "metric/morton.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -121,10 +123,13 @@ Surface Surface::from_mesh(const Mesh& mesh) {
     if (!mesh.status(v).deleted()) halfedges += mesh.valence(v);
   s.adj_target.reserve(halfedges);
   s.adj_beta.reserve(halfedges);
-  for (auto v : mesh.vertices()) {
-    s.adj_begin[v.idx()] = int(s.adj_target.size());
+  // The rings in the locality order, as the loops read them.
+  s.locality = morton_order(int(nv), [&s](int i) -> const Vec3& { return s.points[i]; });
+  for (int i : s.locality) {
+    const Mesh::VertexHandle v(i);
+    s.adj_begin[i] = int(s.adj_target.size());
     append_ring(mesh, v, s.points, s.adj_target, s.adj_beta, &normals);
-    s.adj_end[v.idx()] = int(s.adj_target.size());
+    s.adj_end[i] = int(s.adj_target.size());
   }
   return s;
 }

@@ -40,7 +40,7 @@ struct BoundingBox {
 /// (file order; deleted faces are left out, deleted vertices have no
 /// halfedge). For vertex v, its outgoing halfedges v -> q are the entries
 /// adj_begin[v] .. adj_end[v]-1 of `adj_target` and `adj_beta`: contiguous
-/// and in vertex order after from_mesh, anywhere in the arrays once the
+/// and in the locality order after from_mesh, anywhere in the arrays once the
 /// incremental engine (metric/engine.h) has rewritten a vertex's ring.
 struct Surface {
   std::vector<Vec3> points;
@@ -53,8 +53,18 @@ struct Surface {
   /// n2 the face of v -> q; 0 for boundary and zero-length edges.
   std::vector<double> adj_beta;
   BoundingBox bbox;
+  /// The vertices in Morton order of their positions (from_mesh): the order
+  /// in which the per-vertex loops take them, so that neighbouring vertices
+  /// are worked on close together in time and share the caches (on a mesh
+  /// whose file order is random, the windows take a third of the time). Never
+  /// the order of a result: every vertex's work is its own. Empty: index order.
+  std::vector<int> locality;
 
   std::size_t vertex_count() const { return points.size(); }
+  /// The i-th vertex of the locality order (i itself without one).
+  int vertex_in_locality_order(int i) const {
+    return locality.size() == points.size() ? locality[i] : i;
+  }
   std::size_t face_count() const { return triangles.size(); }
   bool isolated(int v) const { return adj_begin[v] == adj_end[v]; }
   double maxdim() const { return bbox.maxdim(); }

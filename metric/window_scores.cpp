@@ -67,7 +67,8 @@ void WindowScores::evaluate_all(int threads, std::vector<double>& local) {
     std::vector<double> own_score(keep_ ? 0 : scales_);
     std::vector<std::uint32_t> own_count(keep_ ? 0 : scales_);
 #pragma omp for schedule(dynamic, 256)
-    for (int v = 0; v < n; ++v) {
+    for (int i = 0; i < n; ++i) {
+      const int v = rings_->vertex_in_locality_order(i);
       if (rings_->isolated(v)) continue;  // no window (SPEC), local 0
       double* score = keep_ ? score_.data() + std::size_t(v) * scales_ : own_score.data();
       std::uint32_t* count = keep_ ? count_.data() + std::size_t(v) * scales_ : own_count.data();

@@ -187,6 +187,40 @@ TEST_CASE("results do not depend on the thread count") {
   CHECK(r1.forward.samples == r2.forward.samples);
 }
 
+TEST_CASE("the locality order is an order of work only: any order gives the same bits") {
+  // from_mesh puts the vertices in Morton order for the per-vertex loops
+  // (curvature, projection, windows); every vertex's work is its own, so the
+  // order given, reversed, shuffled or none (index order) changes nothing.
+  const Surface a = noisy_sphere(0.002, 11, 3);
+  const Surface b = noisy_sphere(0.01, 12, 3);
+  REQUIRE(a.locality.size() == a.vertex_count());
+  std::vector<int> sorted = a.locality;
+  std::sort(sorted.begin(), sorted.end());
+  for (int i = 0; i < int(sorted.size()); ++i) REQUIRE(sorted[i] == i);  // a permutation
+  CHECK(a.locality != sorted);  // and not the index order (the test would prove nothing)
+  const Msdm2Result base = msdm2(a, b, true);
+  const MsdmResult base_msdm = msdm::msdm(a, b);
+  const std::vector<double> base_k = curvature_field(a, 0.004 * a.maxdim(), a.maxdim(), 2);
+  for (int variant = 0; variant < 3; ++variant) {
+    CAPTURE(variant);
+    Surface x = a, y = b;
+    for (Surface* s : {&x, &y}) {
+      if (variant == 0) std::reverse(s->locality.begin(), s->locality.end());
+      if (variant == 1) s->locality.clear();
+      if (variant == 2) std::rotate(s->locality.begin(), s->locality.begin() + 37, s->locality.end());
+    }
+    const Msdm2Result r = msdm2(x, y, true);
+    CHECK(r.value == base.value);
+    CHECK(r.forward.local == base.forward.local);
+    CHECK(r.backward.local == base.backward.local);
+    CHECK(r.forward.samples == base.forward.samples);
+    const MsdmResult m = msdm::msdm(x, y);
+    CHECK(m.value == base_msdm.value);
+    CHECK(m.local == base_msdm.local);
+    CHECK(curvature_field(x, 0.004 * x.maxdim(), x.maxdim(), 2) == base_k);
+  }
+}
+
 TEST_CASE("the global value is the cubic mean of the local values; local values average the scales") {
   const Surface a = noisy_sphere(0.0, 1);
   const Surface b = noisy_sphere(0.008, 2);
