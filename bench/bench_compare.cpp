@@ -22,6 +22,10 @@
 //   --seed N             noise seed (default 1)
 //   --max-run-seconds S  do not repeat a metric whose first run took longer (default 180)
 //   --no-memory          skip the process runs (no peak memory)
+//   --shuffle-vertices N after the noise, renumber the vertices of both meshes
+//                        in one random order (seed N; faces keep their order):
+//                        the same pair in the order of a tool that scrambles
+//                        it; both are saved in the cache for the process runs
 
 #include "metric/mesh_io.h"
 #include "metric/msdm.h"
@@ -80,13 +84,14 @@ struct Args {
   std::uint64_t seed = 1;
   double max_run_seconds = 180.0;
   bool memory = true;
+  std::optional<std::uint64_t> shuffle_seed;  // --shuffle-vertices
   std::vector<std::string> inputs;
 };
 
 [[noreturn]] void usage(const std::string& why) {
   std::cerr << "bench_compare: " << why << "\n"
             << "usage: bench_compare [--cache DIR] [--msdm PATH] [--runs N] [--threads N] [--seed N]\n"
-            << "                     [--max-run-seconds S] [--no-memory] RES...\n"
+            << "                     [--max-run-seconds S] [--no-memory] [--shuffle-vertices N] RES...\n"
             << "  RES: res4, res3, res2, vrip (res1, full) or a mesh file\n";
   std::exit(2);
 }
@@ -130,6 +135,7 @@ Args parse(int argc, char** argv) {
         else if (s == "--seed") a.seed = std::stoull(value());
         else if (s == "--max-run-seconds") a.max_run_seconds = std::stod(value());
         else if (s == "--no-memory") a.memory = false;
+        else if (s == "--shuffle-vertices") a.shuffle_seed = std::stoull(value());
         else if (s == "-h" || s == "--help") usage("help");
         else if (!s.empty() && s[0] == '-') usage("unknown option " + s);
         else a.inputs.push_back(s);
@@ -166,6 +172,38 @@ msdm::Mesh add_noise(const msdm::Mesh& mesh, double amplitude, std::uint64_t see
     noisy.set_point(v, p + it->second);
   }
   return noisy;
+}
+
+/// The mesh with its vertices renumbered: new vertex i is old vertex
+/// perm[i]; faces in their order, corners mapped.
+msdm::Mesh renumbered(const msdm::Mesh& mesh, const std::vector<int>& perm) {
+  msdm::Mesh out;
+  std::vector<int> new_index(perm.size());
+  for (std::size_t i = 0; i < perm.size(); ++i) {
+    new_index[perm[i]] = int(i);
+    out.add_vertex(mesh.point(msdm::Mesh::VertexHandle(perm[i])));
+  }
+  for (auto f : mesh.faces()) {
+    std::vector<msdm::Mesh::VertexHandle> corners;
+    for (auto v : mesh.fv_range(f)) corners.emplace_back(new_index[v.idx()]);
+    out.add_face(corners);
+  }
+  return out;
+}
+
+/// A random permutation of 0..n-1 (Fisher-Yates, splitmix64 of the seed).
+std::vector<int> random_permutation(int n, std::uint64_t seed) {
+  std::vector<int> perm(n);
+  for (int i = 0; i < n; ++i) perm[i] = i;
+  std::uint64_t state = seed * 0x9E3779B97F4A7C15ull + 0x1234567ull;
+  for (int i = n - 1; i > 0; --i) {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    std::swap(perm[i], perm[z % std::uint64_t(i + 1)]);
+  }
+  return perm;
 }
 
 struct Timing {
@@ -286,7 +324,8 @@ int main(int argc, char** argv) {
     const ProcessRun idle = run_process({args.tool, "--version"}, noisy_dir + "/idle.stderr.txt");
     if (idle.ok) idle_rss_kib = idle.max_rss_kib;
   }
-  for (const Input& in : inputs) {
+  for (Input in : inputs) {
+    if (args.shuffle_seed) in.label += " shuffled";
     std::cout << "## " << in.label << ": " << in.path << "\n" << std::flush;
     msdm::LoadReport report;
     msdm::Mesh mesh;
@@ -304,12 +343,23 @@ int main(int argc, char** argv) {
               << thousands(mesh.n_vertices()) << " vertices, " << thousands(mesh.n_faces()) << " faces\n";
     for (const auto& note : report.notes()) std::cout << "  note: " << note << "\n";
 
-    const msdm::Surface ref = msdm::Surface::from_mesh(mesh);
-    const double amplitude = kNoise * ref.maxdim();
-    const msdm::Mesh noisy_mesh = add_noise(mesh, amplitude, args.seed);
-    const std::string noisy_path =
-        noisy_dir + "/" + stem_of(in.path) + "_noise0.2pct_seed" + std::to_string(args.seed) + ".ply";
+    const double amplitude = kNoise * msdm::bounding_box(mesh).maxdim();
+    msdm::Mesh noisy_mesh = add_noise(mesh, amplitude, args.seed);
+    std::string noisy_path = noisy_dir + "/" + stem_of(in.path) + "_noise0.2pct_seed" + std::to_string(args.seed);
+    std::string ref_path = in.path;
+    if (args.shuffle_seed) {
+      const std::vector<int> perm = random_permutation(int(mesh.n_vertices()), *args.shuffle_seed);
+      mesh = renumbered(mesh, perm);
+      noisy_mesh = renumbered(noisy_mesh, perm);
+      const std::string tag = "_shuffled" + std::to_string(*args.shuffle_seed);
+      ref_path = noisy_dir + "/" + stem_of(in.path) + tag + ".ply";
+      msdm::save_mesh(ref_path, mesh);
+      noisy_path += tag;
+      std::cout << "  vertices of both meshes shuffled (seed " << *args.shuffle_seed << "): " << ref_path << "\n";
+    }
+    noisy_path += ".ply";
     msdm::save_mesh(noisy_path, noisy_mesh);
+    const msdm::Surface ref = msdm::Surface::from_mesh(mesh);
     const msdm::Surface test = msdm::Surface::from_mesh(noisy_mesh);
     std::cout << "  noisy copy (+-" << amplitude << " = 0.2% of maxdim " << ref.maxdim() << ", seed " << args.seed
               << "): " << noisy_path << "\n";
@@ -328,7 +378,7 @@ int main(int argc, char** argv) {
                            fixed(args.max_run_seconds, 0));
         return skipped;
       }
-      std::vector<std::string> cmd = {args.tool, "compare", in.path, noisy_path, "--metric", metric, "--json"};
+      std::vector<std::string> cmd = {args.tool, "compare", ref_path, noisy_path, "--metric", metric, "--json"};
       if (args.threads > 0) cmd.insert(cmd.end(), {"--threads", std::to_string(args.threads)});
       ProcessRun r = run_process(cmd, noisy_dir + "/" + stem_of(in.path) + "." + metric + ".stderr.txt");
       if (!r.ok) problems.push_back(in.label + ": `msdm compare --metric " + metric + "` failed: " + r.why);
