@@ -70,8 +70,21 @@ class Simplifier {
     const bool capped = cap_ < std::numeric_limits<double>::infinity();
     res.start_cap = capped ? cap_ : 0.0;
     std::size_t vertices = res.vertices_in;
-    for (auto v : mesh_.vertices())
-      if (!mesh_.status(v).deleted()) push(v.idx());
+    {
+      std::size_t ranked = 0;
+      auto last = Clock::now();
+      if (opt_.ranking_progress) opt_.ranking_progress(0, vertices);
+      for (auto v : mesh_.vertices()) {
+        if (mesh_.status(v).deleted()) continue;
+        push(v.idx());
+        ++ranked;
+        if (opt_.ranking_progress && ranked < vertices && Clock::now() - last > std::chrono::milliseconds(250)) {
+          opt_.ranking_progress(ranked, vertices);
+          last = Clock::now();
+        }
+      }
+      if (opt_.ranking_progress) opt_.ranking_progress(ranked, vertices);
+    }
     const auto start = Clock::now();
     auto last_report = start;
     for (;;) {
@@ -321,6 +334,7 @@ SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions
     quadric.order = CollapseOrder::quadric;
     quadric.geometry_cap = quadric.max_msdm2 = quadric.max_msdm = 0.0;
     quadric.progress = nullptr;
+    quadric.ranking_progress = nullptr;
     cap = options.geometry_cap * Simplifier(reference, copy, quadric).run().max_quadric_error;
   }
   for (int run = 1;; ++run) {

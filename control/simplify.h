@@ -59,6 +59,12 @@ struct SimplifyOptions {
   bool number_by_faces = false;
   /// Called now and then with (vertices left, current score).
   std::function<void(std::size_t, double)> progress;
+  /// Called while the candidate collapses are first ranked, with (vertices
+  /// ranked, vertices to rank): first with 0, last with the total, and about
+  /// every quarter second between. In perceptual order each vertex's
+  /// candidate costs a what-if of the engine: on a mesh of 100k vertices this
+  /// phase takes minutes before the first collapse.
+  std::function<void(std::size_t, std::size_t)> ranking_progress;
 };
 
 struct SimplifyResult {

@@ -159,6 +159,27 @@ TEST_CASE("simplify: perceptual order keeps fewer vertices than quadric order at
   CHECK(p.vertices_out <= q.vertices_out);
 }
 
+TEST_CASE("simplify: progress is reported while the collapses are ranked, from 0 to every vertex") {
+  // In perceptual order each vertex's candidate is a what-if of the engine:
+  // the silent phase before the first collapse. The callbacks are the only
+  // way a caller (the command-line tool, on a terminal) can show it.
+  const Mesh reference = bumpy_sphere(2);  // 162 vertices
+  std::vector<std::pair<std::size_t, std::size_t>> calls;
+  Mesh mesh = reference;
+  SimplifyOptions opt;
+  opt.target_vertices = 100;
+  opt.ranking_progress = [&](std::size_t ranked, std::size_t total) { calls.emplace_back(ranked, total); };
+  const SimplifyResult res = simplify(reference, mesh, opt);
+  CHECK(res.vertices_out == 100);
+  REQUIRE(calls.size() >= 2);
+  CHECK(calls.front() == std::make_pair(std::size_t(0), reference.n_vertices()));
+  CHECK(calls.back() == std::make_pair(reference.n_vertices(), reference.n_vertices()));
+  for (std::size_t i = 1; i < calls.size(); ++i) {
+    CHECK(calls[i].first >= calls[i - 1].first);
+    CHECK(calls[i].second == reference.n_vertices());
+  }
+}
+
 TEST_CASE("simplify: a target count is reached; boundaries stay, no normal flips, manifold output") {
   // A bumpy open patch (height field): its boundary must stay where it is and
   // no face may turn upside down.

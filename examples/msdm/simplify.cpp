@@ -83,11 +83,20 @@ int run(const SimplifyCli& o) {
         std::max<std::size_t>(1, std::size_t(std::llround(o.target_ratio * double(reference.n_vertices()))));
   const bool terminal = isatty(STDERR_FILENO);
   const auto t0 = std::chrono::steady_clock::now();
-  if (terminal)
+  if (terminal) {
     opt.progress = [&](std::size_t vertices, double value) {
       if (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(1)) return;
-      std::cerr << fmt::format("\rsimplify: {} vertices, {} {:.4f}   ", vertices, metric, value) << std::flush;
+      // Padded to one width: each line overwrites the last one whole.
+      std::cerr << fmt::format("\r{:<64}", fmt::format("simplify: {} vertices, {} {:.4f}", vertices, metric, value))
+                << std::flush;
     };
+    opt.ranking_progress = [&](std::size_t ranked, std::size_t total) {
+      if (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(1)) return;
+      std::cerr << fmt::format("\r{:<64}", fmt::format("simplify: ranking the collapses, {} of {} vertices", ranked,
+                                                       total))
+                << std::flush;
+    };
+  }
 
   Mesh mesh = reference;
   const SimplifyResult res = simplify(reference, mesh, opt);
