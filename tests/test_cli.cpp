@@ -141,6 +141,20 @@ TEST_CASE("exit codes: 2 for usage errors, 1 for bad input") {
                "watermark)\n");
   CHECK(test::run_tool("watermark frob", nullptr, &err) == 2);
   CHECK(err.find("unknown command 'watermark frob' (watermark commands: embed, detect, attack)") != std::string::npos);
+  // CLI11's own parse errors: one line in the tool's form, naming the
+  // command whose --help lists the options (CLI11 writes two lines, without
+  // the tool's name).
+  CHECK(test::run_tool("compare a.off", nullptr, &err) == 2);
+  CHECK(err == "msdm: usage: TEST is required (msdm compare --help lists the options)\n");
+  CHECK(test::run_tool("quantize a.off b.off --bits 0.4", nullptr, &err) == 2);
+  CHECK(err == "msdm: usage: --bits: Value 0.4 not in range 1 to 30 (msdm quantize --help lists the options)\n");
+  CHECK(test::run_tool("watermark detect a.off --key k --key j --bits 4", nullptr, &err) == 2);
+  CHECK(lines_of(err) == 1);
+  CHECK(err.find("msdm: usage: --key: ") == 0);
+  CHECK(err.find("(msdm watermark detect --help lists the options)") != std::string::npos);
+  std::string out;
+  CHECK(test::run_tool("compare --help", &out, &err) == 0);
+  CHECK(out.find("Usage:") != std::string::npos);
   CHECK(test::run_tool("compare /nonexistent/a.off \"" + files().same + "\"", nullptr, &err) == 1);
   CHECK(lines_of(err) == 1);
   CHECK(err.find("/nonexistent/a.off") != std::string::npos);

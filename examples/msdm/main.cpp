@@ -43,9 +43,18 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    // --help and --version exit 0; every other parse error is a usage error (2).
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
+    // --help and --version exit 0 (CLI11 prints them); every other parse
+    // error is a usage error (2), on one line like the tool's own.
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
+    std::string command = "msdm";
+    for (const CLI::App* level = &app;;) {
+      const auto chosen = level->get_subcommands();
+      if (chosen.empty()) break;
+      level = chosen.front();
+      command += " " + level->get_name();
+    }
+    std::cerr << "msdm: usage: " << one_line(e.what()) << " (" << command << " --help lists the options)\n";
+    return 2;
   }
   try {
     if (app.got_subcommand("compare")) return compare();
