@@ -334,6 +334,7 @@ SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions
     quadric.order = CollapseOrder::quadric;
     quadric.geometry_cap = quadric.max_msdm2 = quadric.max_msdm = 0.0;
     quadric.progress = nullptr;
+    if (options.cap_progress) quadric.progress = [&options](std::size_t left, double) { options.cap_progress(left); };
     quadric.ranking_progress = nullptr;
     cap = options.geometry_cap * Simplifier(reference, copy, quadric).run().max_quadric_error;
   }

@@ -57,8 +57,14 @@ struct SimplifyOptions {
   /// keeping the input's order: the re-measured value is then that of the
   /// written STL, to the last bit.
   bool number_by_faces = false;
-  /// Called now and then with (vertices left, current score).
+  /// Called now and then with (vertices left, current score); the score is
+  /// -1 where no engine follows the mesh (quadric order without a budget:
+  /// the score is measured at the end only).
   std::function<void(std::size_t, double)> progress;
+  /// Called now and then with the vertices left during the geometry cap's
+  /// first pass (plain quadric-order decimation to the target, which sets
+  /// the cap's unit; 5 s on the 112k dragon).
+  std::function<void(std::size_t)> cap_progress;
   /// Called while the candidate collapses are first ranked, with (vertices
   /// ranked, vertices to rank): first with 0, last with the total, and about
   /// every quarter second between. In perceptual order each vertex's

@@ -84,17 +84,20 @@ int run(const SimplifyCli& o) {
   const bool terminal = isatty(STDERR_FILENO);
   const auto t0 = std::chrono::steady_clock::now();
   if (terminal) {
-    opt.progress = [&](std::size_t vertices, double value) {
+    // Padded to one width: each line overwrites the last one whole.
+    auto show = [&](const std::string& line) {
       if (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(1)) return;
-      // Padded to one width: each line overwrites the last one whole.
-      std::cerr << fmt::format("\r{:<64}", fmt::format("simplify: {} vertices, {} {:.4f}", vertices, metric, value))
-                << std::flush;
+      std::cerr << fmt::format("\r{:<64}", line) << std::flush;
     };
-    opt.ranking_progress = [&](std::size_t ranked, std::size_t total) {
-      if (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(1)) return;
-      std::cerr << fmt::format("\r{:<64}", fmt::format("simplify: ranking the collapses, {} of {} vertices", ranked,
-                                                       total))
-                << std::flush;
+    opt.progress = [&, show](std::size_t vertices, double value) {
+      show(value >= 0.0 ? fmt::format("simplify: {} vertices, {} {:.4f}", vertices, metric, value)
+                        : fmt::format("simplify: {} vertices (quadric order; scored at the end)", vertices));
+    };
+    opt.cap_progress = [show](std::size_t vertices) {
+      show(fmt::format("simplify: geometry cap's quadric pass, {} vertices", vertices));
+    };
+    opt.ranking_progress = [show](std::size_t ranked, std::size_t total) {
+      show(fmt::format("simplify: ranking the collapses, {} of {} vertices", ranked, total));
     };
   }
 
