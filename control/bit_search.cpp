@@ -1,6 +1,9 @@
 #include "control/bit_search.h"
 
+#include "metric/surface.h"
+
 #include <algorithm>
+#include <limits>
 #include <map>
 #include <string>
 
@@ -17,7 +20,10 @@ BitSearchResult search_bits(const Mesh& mesh, const std::function<double(const M
     if (it != curve.end()) return it->second;
     Mesh copy = mesh;
     quantize_positions(copy, q);
-    const double s = score(copy);
+    // Every face collapsed to a segment or a point: nothing of the surface is
+    // left to see, and the metrics refuse such a mesh (they would measure
+    // curvature where there is none): over any budget.
+    const double s = has_area(copy) ? score(copy) : std::numeric_limits<double>::infinity();
     curve[q] = s;
     return s;
   };

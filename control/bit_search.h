@@ -23,7 +23,9 @@ struct BitSearchResult {
   bool found = false;   ///< some q in [1, max_bits] is within the budget
   int bits = 0;         ///< the fewest bits within the budget (when found)
   double value = 0.0;   ///< its score
-  /// Every bit depth evaluated and its score, in increasing bits.
+  /// Every bit depth evaluated and its score, in increasing bits; +infinity
+  /// where the quantized copy has no surface left (every face collapsed to
+  /// zero area: not scored, over any budget).
   std::vector<std::pair<int, double>> curve;
   /// The scores of the curve do not increase with the bits.
   bool monotone = true;

@@ -32,6 +32,40 @@ Vec3 triangle_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
   return n / len;
 }
 
+namespace {
+
+bool nonzero_area(const Vec3& a, const Vec3& b, const Vec3& c) { return (b - a).cross(c - a) != Vec3::Zero(); }
+
+}  // namespace
+
+bool has_area(const Surface& s) {
+  for (const auto& t : s.triangles)
+    if (nonzero_area(s.points[t[0]], s.points[t[1]], s.points[t[2]])) return true;
+  return false;
+}
+
+void refuse_without_area(const char* metric, const Surface& reference, const Surface& test) {
+  for (const Surface* s : {&reference, &test})
+    if (!has_area(*s))
+      throw Error(std::string(metric) + ": the " + (s == &reference ? "reference" : "test") +
+                  " mesh has no surface: all " + std::to_string(s->face_count()) + " triangles have zero area");
+}
+
+bool has_area(const Mesh& mesh) {
+  for (auto f : mesh.faces()) {
+    if (mesh.status(f).deleted()) continue;
+    Vec3 p[3];
+    int k = 0;
+    for (auto v : mesh.fv_range(f)) {
+      if (k == 3) break;
+      const auto& q = mesh.point(v);
+      p[k++] = Vec3(q[0], q[1], q[2]);
+    }
+    if (k == 3 && nonzero_area(p[0], p[1], p[2])) return true;
+  }
+  return false;
+}
+
 double edge_beta(const Vec3& n1, const Vec3& n2, const Vec3& e) {
   const double len = e.norm();
   if (!(len > 0.0)) return 0.0;

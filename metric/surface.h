@@ -140,4 +140,16 @@ void append_ring(const Mesh& mesh, Mesh::VertexHandle v, const std::vector<Vec3>
 /// (a degenerate triangle must not produce NaN: SPEC, "Common ground").
 Vec3 triangle_normal(const Vec3& a, const Vec3& b, const Vec3& c);
 
+/// True when some triangle has a non-zero area (the cross product of its
+/// edge vectors is not the zero vector, the test loading makes). A mesh of
+/// segments and points only has no surface: no curvature, projection or
+/// window means anything on it; loading refuses such a file, and the metrics
+/// refuse such a mesh.
+bool has_area(const Surface& s);
+bool has_area(const Mesh& mesh);
+
+/// Throws msdm::Error naming `metric` when the reference or the test mesh has
+/// no surface (has_area false).
+void refuse_without_area(const char* metric, const Surface& reference, const Surface& test);
+
 }  // namespace msdm

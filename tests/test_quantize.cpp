@@ -6,6 +6,7 @@
 #include "control/mesh_score.h"
 #include "metric/mesh_io.h"
 #include "metric/msdm.h"
+#include "metric/msdm2.h"
 #include "support.h"
 
 #include <doctest/doctest.h>
@@ -138,6 +139,50 @@ TEST_CASE("quantization of a real mesh: MSDM decreases with the bits; the search
   low.max_bits = 6;
   CHECK_FALSE(search_bits(cow, fn, 0.2, low).found);
   CHECK_THROWS_AS(search_bits(cow, fn, 0.0), Error);
+}
+
+TEST_CASE("bit search: a depth that leaves no surface is over any budget, never scored") {
+  // Two small spheres in opposite corners of their box: at 1 bit every vertex
+  // rounds to its sphere's corner, so every face collapses to a point. A
+  // score that calls everything invisible would have taken that depth (the
+  // 112k dragon at --max-msdm2 0.45 took 1 bit, all 202,520 faces collapsed,
+  // a file `compare` refuses as having no surface).
+  Mesh m = test::make_sphere(0.05, 2);
+  {
+    Mesh other = test::make_sphere(0.05, 2);
+    std::vector<Mesh::VertexHandle> vh;
+    for (auto v : other.vertices()) vh.push_back(m.add_vertex(other.point(v) + Mesh::Point(1.0, 1.0, 1.0)));
+    for (auto f : other.faces()) {
+      std::vector<Mesh::VertexHandle> c;
+      for (auto v : other.fv_range(f)) c.push_back(vh[v.idx()]);
+      m.add_face(c);
+    }
+  }
+  REQUIRE(has_area(m));
+  Mesh one_bit = m;
+  quantize_positions(one_bit, 1);
+  REQUIRE_FALSE(has_area(one_bit));
+  int calls = 0;
+  auto invisible = [&](const Mesh& q) {
+    ++calls;
+    CHECK(has_area(q));  // never asked to score a mesh without surface
+    return 0.0;
+  };
+  const BitSearchResult r = search_bits(m, invisible, 0.1);
+  REQUIRE(r.found);
+  CHECK(r.bits > 1);
+  REQUIRE(!r.curve.empty());
+  CHECK(r.curve.front().first == r.bits - 1);  // the walk down stopped at the first depth without surface
+  CHECK(std::isinf(r.curve.front().second));
+  CHECK(calls == int(r.curve.size()) - 1);
+  // The metrics refuse such a mesh rather than measure curvature where there is none.
+  const Surface a = Surface::from_mesh(m);
+  Surface b = a;
+  for (Vec3& p : b.points) p = Vec3(std::round(p.x()), std::round(p.y()), std::round(p.z()));
+  REQUIRE_FALSE(has_area(b));
+  CHECK_THROWS_WITH_AS(msdm2(a, b, false), doctest::Contains("test mesh has no surface"), Error);
+  CHECK_THROWS_WITH_AS(msdm2(b, a, false), doctest::Contains("reference mesh has no surface"), Error);
+  CHECK_THROWS_WITH_AS(msdm::msdm(a, b), doctest::Contains("test mesh has no surface"), Error);
 }
 
 TEST_CASE("msdm quantize: JSON contract, budgets, output within step/2") {

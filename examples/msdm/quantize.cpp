@@ -79,6 +79,15 @@ int run_quantize(const QuantizeOptions& o) {
     curve = r.curve;
     monotone = r.monotone;
   }
+  {
+    std::string none;  // the depths whose copy kept no surface (curve: +infinity; JSON: null)
+    for (const auto& [b, s] : curve)
+      if (std::isinf(s)) none += (none.empty() ? "" : ", ") + std::to_string(b);
+    if (!none.empty())
+      note(fmt::format("{}: at {} bits every face collapses to zero area: no surface is left to score, so those "
+                       "depths count as over the budget",
+                       o.input, none));
+  }
   Mesh out = mesh;
   const QuantizationReport q = quantize_positions(out, bits);
   if (!search) {
@@ -174,7 +183,8 @@ int run_quantize(const QuantizeOptions& o) {
     std::cout << fmt::format("step             {:.6g}  ({:.3g} of maxdim)\n", q.step, q.step / maxdim);
     std::cout << fmt::format("max error        {:.6g}  (rms {:.6g})\n", q.max_error, q.rms_error);
     std::cout << "curve           ";
-    for (const auto& [b, s] : curve) std::cout << fmt::format(" {}:{:.4g}", b, s);
+    for (const auto& [b, s] : curve)
+      std::cout << (std::isinf(s) ? fmt::format(" {}:no-surface", b) : fmt::format(" {}:{:.4g}", b, s));
     std::cout << (monotone ? "" : "  (not monotone)") << "\n";
     if (o.adaptive) {
       std::map<int, std::size_t> histogram;  // bits -> vertices
