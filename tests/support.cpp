@@ -113,6 +113,16 @@ void write_soup_obj(const Mesh& mesh, const std::string& path) {
   for (std::size_t f = 0; f < mesh.n_faces(); ++f) out << "f " << 3 * f + 1 << " " << 3 * f + 2 << " " << 3 * f + 3 << "\n";
 }
 
+void append_moved(Mesh& mesh, const Mesh& part, const Mesh::Point& shift) {
+  std::vector<Mesh::VertexHandle> vh;
+  for (auto v : part.vertices()) vh.push_back(mesh.add_vertex(part.point(v) + shift));
+  for (auto f : part.faces()) {
+    std::vector<Mesh::VertexHandle> corners;
+    for (auto v : part.fv_range(f)) corners.push_back(vh[v.idx()]);
+    mesh.add_face(corners);
+  }
+}
+
 Mesh add_noise(const Mesh& mesh, double amplitude, unsigned seed) {
   Mesh out = mesh;
   std::mt19937_64 rng(seed);

@@ -37,6 +37,10 @@ Mesh make_plane(double size, int n);
 Mesh make_patch(const std::function<Mesh::Point(double, double)>& map, double extent, double spacing,
                 double jitter, unsigned seed);
 
+/// Appends `part`, moved by `shift`, to `mesh` as a component of its own
+/// (its vertices after mesh's, its faces in its order).
+void append_moved(Mesh& mesh, const Mesh& part, const Mesh::Point& shift);
+
 /// Copy of `mesh` with every coordinate moved by a uniform random offset in
 /// [-amplitude, amplitude] (fixed seed).
 Mesh add_noise(const Mesh& mesh, double amplitude, unsigned seed);

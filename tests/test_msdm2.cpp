@@ -404,22 +404,8 @@ TEST_CASE("boundaries, several components and degenerate triangles are handled")
   // Two spheres (two components) and an open grid (boundary) in one mesh, plus
   // a zero-area triangle.
   Mesh m = test::make_sphere(1.0, 3);
-  const Mesh other = test::make_sphere(0.5, 3);
-  std::vector<Mesh::VertexHandle> vh;
-  for (auto v : other.vertices()) vh.push_back(m.add_vertex(other.point(v) + Mesh::Point(3, 0, 0)));
-  for (auto f : other.faces()) {
-    std::vector<Mesh::VertexHandle> fv;
-    for (auto v : other.fv_range(f)) fv.push_back(vh[v.idx()]);
-    m.add_face(fv);
-  }
-  const Mesh grid = test::make_plane(2.0, 12);
-  std::vector<Mesh::VertexHandle> gh;
-  for (auto v : grid.vertices()) gh.push_back(m.add_vertex(grid.point(v) + Mesh::Point(-4, -1, 0)));
-  for (auto f : grid.faces()) {
-    std::vector<Mesh::VertexHandle> fv;
-    for (auto v : grid.fv_range(f)) fv.push_back(gh[v.idx()]);
-    m.add_face(fv);
-  }
+  test::append_moved(m, test::make_sphere(0.5, 3), Mesh::Point(3, 0, 0));
+  test::append_moved(m, test::make_plane(2.0, 12), Mesh::Point(-4, -1, 0));
   auto a = m.add_vertex({0, 0, 5}), b = m.add_vertex({1, 0, 5}), c = m.add_vertex({2, 0, 5});
   m.add_face(a, b, c);
   const Surface ref = Surface::from_mesh(m);

@@ -148,16 +148,7 @@ TEST_CASE("bit search: a depth that leaves no surface is over any budget, never 
   // 112k dragon at --max-msdm2 0.45 took 1 bit, all 202,520 faces collapsed,
   // a file `compare` refuses as having no surface).
   Mesh m = test::make_sphere(0.05, 2);
-  {
-    Mesh other = test::make_sphere(0.05, 2);
-    std::vector<Mesh::VertexHandle> vh;
-    for (auto v : other.vertices()) vh.push_back(m.add_vertex(other.point(v) + Mesh::Point(1.0, 1.0, 1.0)));
-    for (auto f : other.faces()) {
-      std::vector<Mesh::VertexHandle> c;
-      for (auto v : other.fv_range(f)) c.push_back(vh[v.idx()]);
-      m.add_face(c);
-    }
-  }
+  test::append_moved(m, test::make_sphere(0.05, 2), Mesh::Point(1.0, 1.0, 1.0));
   REQUIRE(has_area(m));
   Mesh one_bit = m;
   quantize_positions(one_bit, 1);
