@@ -27,6 +27,7 @@
 //                        the same pair in the order of a tool that scrambles
 //                        it; both are saved in the cache for the process runs
 
+#include "algorithms/watermark.h"
 #include "metric/mesh_io.h"
 #include "metric/msdm.h"
 #include "metric/msdm2.h"
@@ -155,14 +156,8 @@ Args parse(int argc, char** argv) {
 /// same displacement, so the noise opens no cracks.
 msdm::Mesh add_noise(const msdm::Mesh& mesh, double amplitude, std::uint64_t seed) {
   msdm::Mesh noisy = mesh;
-  std::uint64_t state = seed * 0x9E3779B97F4A7C15ull + 0x632BE59BD9B4E019ull;
-  auto next = [&state] {  // splitmix64
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  };
-  auto uniform = [&] { return amplitude * (2.0 * double(next() >> 11) * 0x1p-53 - 1.0); };
+  msdm::SplitMix64 rng(seed * 0x9E3779B97F4A7C15ull + 0x632BE59BD9B4E019ull);
+  auto uniform = [&] { return amplitude * (2.0 * rng.uniform() - 1.0); };
   std::map<std::tuple<double, double, double>, OpenMesh::Vec3d> moved;
   for (auto v : noisy.vertices()) {
     const OpenMesh::Vec3d p = noisy.point(v);
@@ -195,14 +190,8 @@ msdm::Mesh renumbered(const msdm::Mesh& mesh, const std::vector<int>& perm) {
 std::vector<int> random_permutation(int n, std::uint64_t seed) {
   std::vector<int> perm(n);
   for (int i = 0; i < n; ++i) perm[i] = i;
-  std::uint64_t state = seed * 0x9E3779B97F4A7C15ull + 0x1234567ull;
-  for (int i = n - 1; i > 0; --i) {
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
-    std::swap(perm[i], perm[z % std::uint64_t(i + 1)]);
-  }
+  msdm::SplitMix64 rng(seed * 0x9E3779B97F4A7C15ull + 0x1234567ull);
+  for (int i = n - 1; i > 0; --i) std::swap(perm[i], perm[rng.below(std::uint64_t(i) + 1)]);
   return perm;
 }
 

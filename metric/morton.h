@@ -40,8 +40,9 @@ inline std::uint64_t morton_code(const Vec3& p, const Vec3& lo, const Vec3& exte
 
 /// The indices 0..n-1 in Morton order of point(i), on a grid of 1024 cells
 /// a side over the box of the finite points; points of one cell keep their
-/// index order (a deterministic order). Three passes of a radix sort: about
-/// ten times faster than a comparison sort of the full codes.
+/// index order (a deterministic order). Three passes of a radix sort: 16 ms
+/// for 437k random points, against 52 ms for a comparison sort of the full
+/// codes.
 template <class PointFn>
 std::vector<int> morton_order(int n, PointFn&& point) {
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;

@@ -593,8 +593,7 @@ MsdmResult msdm(const Surface& x, const Surface& y, const MsdmOptions& opt) {
   const double maxdim = x.maxdim();  // the reference's; same absolute radii on both meshes
   if (!(maxdim > 0.0) || !std::isfinite(maxdim))
     throw Error("MSDM: the reference's bounding box has no extent (all its vertices coincide)");
-  if (x.face_count() == 0 || y.face_count() == 0) throw Error("MSDM: a mesh has no face");
-  refuse_without_area("MSDM", x, y);
+  refuse_without_surface("MSDM", x, y);
   const double rc = opt.curvature_radius * maxdim;
   const double rw = opt.window_radius * maxdim;
   const double sigma = opt.gaussian ? opt.gaussian_sigma * maxdim : 0.0;

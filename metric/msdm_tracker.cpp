@@ -86,8 +86,7 @@ MsdmTracker::MsdmTracker(const Surface& reference, const Surface& degraded, cons
   m.maxdim = reference.maxdim();  // the reference's (SPEC MSDM)
   if (!(m.maxdim > 0.0) || !std::isfinite(m.maxdim))
     throw Error("MSDM: the reference's bounding box has no extent (all its vertices coincide)");
-  if (reference.face_count() == 0 || degraded.face_count() == 0) throw Error("MSDM: a mesh has no face");
-  refuse_without_area("MSDM", reference, degraded);
+  refuse_without_surface("MSDM", reference, degraded);
   m.rc = options.curvature_radius * m.maxdim;
   m.rw = options.window_radius * m.maxdim;
   m.sigma = options.gaussian ? options.gaussian_sigma * m.maxdim : 0.0;

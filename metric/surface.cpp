@@ -44,11 +44,13 @@ bool has_area(const Surface& s) {
   return false;
 }
 
-void refuse_without_area(const char* metric, const Surface& reference, const Surface& test) {
-  for (const Surface* s : {&reference, &test})
+void refuse_without_surface(const char* metric, const Surface& reference, const Surface& test) {
+  for (const Surface* s : {&reference, &test}) {
+    const std::string which = std::string(metric) + ": the " + (s == &reference ? "reference" : "test") + " mesh has ";
+    if (s->face_count() == 0) throw Error(which + "no face");
     if (!has_area(*s))
-      throw Error(std::string(metric) + ": the " + (s == &reference ? "reference" : "test") +
-                  " mesh has no surface: all " + std::to_string(s->face_count()) + " triangles have zero area");
+      throw Error(which + "no surface: all " + std::to_string(s->face_count()) + " triangles have zero area");
+  }
 }
 
 bool has_area(const Mesh& mesh) {

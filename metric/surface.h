@@ -56,7 +56,7 @@ struct Surface {
   /// The vertices in Morton order of their positions (from_mesh): the order
   /// in which the per-vertex loops take them, so that neighbouring vertices
   /// are worked on close together in time and share the caches (on a mesh
-  /// whose file order is random, the windows take a third of the time). Never
+  /// whose file order is random, MSDM2 takes a third of the time). Never
   /// the order of a result: every vertex's work is its own. Empty: index order.
   std::vector<int> locality;
 
@@ -148,8 +148,8 @@ Vec3 triangle_normal(const Vec3& a, const Vec3& b, const Vec3& c);
 bool has_area(const Surface& s);
 bool has_area(const Mesh& mesh);
 
-/// Throws msdm::Error naming `metric` when the reference or the test mesh has
-/// no surface (has_area false).
-void refuse_without_area(const char* metric, const Surface& reference, const Surface& test);
+/// Throws msdm::Error naming `metric` and the mesh when the reference or the
+/// test mesh has no face, or no face of non-zero area (has_area false).
+void refuse_without_surface(const char* metric, const Surface& reference, const Surface& test);
 
 }  // namespace msdm

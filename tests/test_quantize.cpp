@@ -174,6 +174,9 @@ TEST_CASE("bit search: a depth that leaves no surface is over any budget, never 
   CHECK_THROWS_WITH_AS(msdm2(a, b, false), doctest::Contains("test mesh has no surface"), Error);
   CHECK_THROWS_WITH_AS(msdm2(b, a, false), doctest::Contains("reference mesh has no surface"), Error);
   CHECK_THROWS_WITH_AS(msdm::msdm(a, b), doctest::Contains("test mesh has no surface"), Error);
+  Surface faceless = a;
+  faceless.triangles.clear();
+  CHECK_THROWS_WITH_AS(msdm2(a, faceless, false), doctest::Contains("MSDM2: the test mesh has no face"), Error);
 }
 
 TEST_CASE("msdm quantize: JSON contract, budgets, output within step/2") {
