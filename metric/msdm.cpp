@@ -9,6 +9,9 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <initializer_list>
 #include <limits>
 #include <vector>
 
@@ -59,70 +62,39 @@ inline double squared_distance(const Vec3& q, double px, double py, double pz) {
 /// measures them all (two at a time with SSE2), and only when the best
 /// distance reaches beyond the block does the search continue ring by ring.
 ///
+/// A window far from uniform (a cell of that grid holding more than
+/// kMaxPerCell points of one set: a mesh shrunk to a point, or quantized to
+/// a few bits, piles hundreds of points on one position) is searched
+/// differently: each set is reduced to its distinct positions (the first
+/// occurrence of a position has its lowest index, the only one a tie rule
+/// of lowest index can choose; coincident queries have one answer), and each
+/// direction uses a grid over the target's distinct positions alone (their
+/// coordinates' quantiles where even those crowd a cell), so that a target
+/// piled on a few positions is not searched through a grid sized for the
+/// other set.
+///
 /// Pruning is exact: a point's column (row) is a monotone function of its
 /// coordinate, so the extreme coordinates of the actual points of the
 /// columns (rows) at and beyond a given one bound, from below, the rounded
-/// coordinate difference to every point there; rounding is monotone through
-/// the squares and the sum. A region is skipped only when that bound, shrunk
-/// by a relative 1e-12 for safety, exceeds the best squared distance: a
-/// skipped point is neither closer nor tied.
+/// coordinate difference to every point there, wherever the query lies;
+/// rounding is monotone through the squares and the sum. A region is skipped
+/// only when that bound, shrunk by a relative 1e-12 for safety, exceeds the
+/// best squared distance: a skipped point is neither closer nor tied.
 class WindowNearest {
  public:
   /// Buckets a (set 0) and b (set 1); both must stay alive and unchanged
   /// while nearest() is used. No allocation once the buffers have grown.
   void build(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-    sets_[0].pts = &a;
-    sets_[1].pts = &b;
-    scan_ = std::min(a.size(), b.size()) <= kScanMax;
-    if (scan_) return;
-    Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-    for (const std::vector<Vec3>* s : {&a, &b})
-      for (const Vec3& p : *s) {
-        if (!p.allFinite()) {  // NaN or infinite coordinates: the plain scan's behaviour
-          scan_ = true;
-          return;
-        }
-        lo = lo.cwiseMin(p);
-        hi = hi.cwiseMax(p);
-      }
-    const Vec3 ext = hi - lo;
-    if (!ext.allFinite()) {  // an extent beyond the double range
-      scan_ = true;
-      return;
-    }
-    // The two widest axes, u the widest.
-    int order[3] = {0, 1, 2};
-    std::sort(order, order + 3, [&](int i, int j) { return ext[i] > ext[j] || (ext[i] == ext[j] && i < j); });
-    au_ = order[0];
-    av_ = order[1];
-    const double eu = ext[au_], ev = ext[av_];
-    // About `cells` square cells over eu x ev: ev / h = sqrt(cells ev / eu) rows.
-    const int cells = int(std::max<std::size_t>(1, (a.size() + b.size()) / kPerCell));
-    const double rows = eu > 0 && ev > 0 ? std::sqrt(ev / eu * cells) : 0.0;  // <= sqrt(cells)
-    gv_ = std::clamp(int(rows), 1, cells);
-    gu_ = eu > 0 ? std::max(1, cells / gv_) : 1;
-    minu_ = lo[au_];
-    minv_ = lo[av_];
-    invu_ = eu > 0 ? gu_ / eu : 0.0;
-    invv_ = ev > 0 ? gv_ / ev : 0.0;
-    if (!std::isfinite(invu_) || !std::isfinite(invv_)) {  // extents near the underflow
-      scan_ = true;
-      return;
-    }
-    quantiles_ = false;
-    for (Set& s : sets_) bucket(s);
-    if (largest_cell() > kMaxPerCell) {
-      // Far from uniform (a dense cluster and a few distant points, as on a
-      // degenerate mesh): one cell would hold most points and the search
-      // would become a scan per query. Columns and rows at the quantiles of
-      // the coordinates instead: as balanced as the coordinates allow, and as
-      // exact (the pruning needs only monotone columns and rows).
-      quantiles_ = true;
-      gu_ = gv_ = std::max(1, int(std::sqrt(double(cells))));
-      set_quantiles(au_, gu_, bu_);
-      set_quantiles(av_, gv_, bv_);
-      for (Set& s : sets_) bucket(s);
-    }
+    pts_[0] = &a;
+    pts_[1] = &b;
+    mode_ = Mode::scan;
+    if (std::min(a.size(), b.size()) <= kScanMax) return;
+    for (const std::vector<Vec3>* s : pts_)
+      for (const Vec3& p : *s)
+        if (!p.allFinite()) return;  // NaN or infinite coordinates: the plain scan's behaviour
+    if (!fit(shared_, {&a, &b}, (a.size() + b.size()) / kPerCell)) return;
+    bucket(shared_, a, nullptr, sets_[0]);
+    bucket(shared_, b, nullptr, sets_[1]);
     const std::size_t n = std::max(a.size(), b.size());
     if (cx_.size() < n) {
       cx_.resize(n);
@@ -131,65 +103,86 @@ class WindowNearest {
       ci_.resize(n);
       dist_.resize(n);
     }
+    if (std::max(largest_cell(sets_[0]), largest_cell(sets_[1])) <= kMaxPerCell) {
+      mode_ = Mode::shared;
+      return;
+    }
+    mode_ = Mode::distinct;
+    distinct(a, unique_[0]);
+    distinct(b, unique_[1]);
   }
 
   /// out[i]: index, in the other set, of the point nearest to point i of set
   /// `from` (0 or 1).
   void nearest(int from, std::vector<std::size_t>& out) {
-    const Set& Q = sets_[from];
-    const Set& P = sets_[1 - from];
-    const std::vector<Vec3>& qp = *Q.pts;
+    const std::vector<Vec3>& qp = *pts_[from];
+    const std::vector<Vec3>& pp = *pts_[1 - from];
     out.resize(qp.size());
-    if (scan_) {
-      distances_ += qp.size() * P.pts->size();
-      for (std::size_t i = 0; i < qp.size(); ++i) out[i] = scan(*P.pts, qp[i]);
+    if (mode_ == Mode::scan) {
+      distances_ += qp.size() * pp.size();
+      for (std::size_t i = 0; i < qp.size(); ++i) out[i] = scan(pp, qp[i]);
       return;
     }
-    const double inf = std::numeric_limits<double>::infinity();
-    for (int cu = 0; cu < gu_; ++cu)
-      for (int cv = 0; cv < gv_; ++cv) {
-        const int cell = cu * gv_ + cv;
-        const int qb = Q.start[cell], qe = Q.start[cell + 1];
-        if (qb == qe) continue;
-        // P's points of the 3 x 3 block, one run of entries per column.
-        int m = 0;
-        const int r0 = std::max(cv - 1, 0), r1 = std::min(cv + 1, gv_ - 1);
-        for (int c = std::max(cu - 1, 0), c1 = std::min(cu + 1, gu_ - 1); c <= c1; ++c)
-          for (int e = P.start[c * gv_ + r0], end = P.start[c * gv_ + r1 + 1]; e < end; ++e, ++m) {
-            const Entry& en = P.entries[e];
-            cx_[m] = en.p.x();
-            cy_[m] = en.p.y();
-            cz_[m] = en.p.z();
-            ci_[m] = en.index;
-          }
-        // Every point of P outside the block lies in a column >= cu + 2 or
-        // <= cu - 2, or a row >= cv + 2 or <= cv - 2.
-        const double beyond_u_hi = cu + 2 < gu_ ? P.col_lo[cu + 2] : inf;
-        const double beyond_u_lo = cu - 2 >= 0 ? P.col_hi[cu - 2] : -inf;
-        const double beyond_v_hi = cv + 2 < gv_ ? P.row_lo[cv + 2] : inf;
-        const double beyond_v_lo = cv - 2 >= 0 ? P.row_hi[cv - 2] : -inf;
-        for (int qi = qb; qi < qe; ++qi) {
-          const Entry& qen = Q.entries[qi];
-          const Vec3& q = qen.p;
-          // The distances (independent of one another) and their minimum ...
-          double bd = block_distances(q, m);
-          distances_ += std::size_t(m);
-          // ... then the lowest index at that minimum.
-          std::size_t best = lowest_index_at(bd, m);
-          const double qu = q[au_], qv = q[av_];
-          const double gu = std::min(beyond_u_hi - qu, qu - beyond_u_lo);
-          const double gv = std::min(beyond_v_hi - qv, qv - beyond_v_lo);
-          const double g = std::max(std::min(gu, gv), 0.0);
-          if (!(g * g * kShrink > bd)) rings(P, q, cu, cv, bd, best);
-          out[qen.index] = best;
-        }
+    if (mode_ == Mode::shared) {
+      search(shared_, sets_[from], sets_[1 - from], out);
+      return;
+    }
+    // Mode::distinct: answers for the distinct queries, then for all.
+    const Unique& P = unique_[1 - from];
+    const Unique& Q = unique_[from];
+    answer_.resize(Q.pts.size());
+    if (P.pts.size() <= kScanMax || !fit(own_, {&P.pts}, P.pts.size() / (kPerCell / 2))) {
+      // The distinct positions are in order of first occurrence, so the first
+      // at the least distance has the lowest index.
+      distances_ += Q.pts.size() * P.pts.size();
+      for (std::size_t i = 0; i < Q.pts.size(); ++i) answer_[i] = P.first[scan(P.pts, Q.pts[i])];
+    } else {
+      bucket(own_, P.pts, &P.first, target_);
+      if (largest_cell(target_) > kMaxPerCell) {
+        // Still crowded (distinct points within a tiny region and a few far
+        // away): columns and rows at the quantiles of the coordinates, as
+        // balanced as the coordinates allow and as exact (the pruning needs
+        // only monotone columns and rows).
+        own_.quantiles = true;
+        own_.gu = own_.gv = std::max(1, int(std::sqrt(double(own_.gu) * own_.gv)));
+        set_quantiles(P.pts, own_.au, own_.gu, own_.bu);
+        set_quantiles(P.pts, own_.av, own_.gv, own_.bv);
+        bucket(own_, P.pts, &P.first, target_);
       }
+      bucket(own_, Q.pts, nullptr, queries_);
+      search(own_, queries_, target_, answer_);
+    }
+    for (std::size_t i = 0; i < qp.size(); ++i) out[i] = answer_[std::size_t(Q.rep[i])];
   }
 
  private:
   static constexpr std::size_t kScanMax = 64;  ///< a set this small: the plain scan (faster)
   static constexpr std::size_t kPerCell = 4;   ///< target points (of both sets) per cell
+  static constexpr int kMaxPerCell = 64;       ///< a cell fuller than this: the distinct positions
   static constexpr double kShrink = 1.0 - 1e-12;
+
+  enum class Mode { scan, shared, distinct };
+
+  /// Columns over axis au and rows over axis av: uniform, or split at the
+  /// bounds bu (bv) when `quantiles`.
+  struct Grid {
+    int au = 0, av = 1, gu = 1, gv = 1;
+    double minu = 0, minv = 0, invu = 0, invv = 0;
+    bool quantiles = false;
+    std::vector<double> bu, bv;
+
+    // Monotone in the coordinate (rounding and truncation are; so is counting
+    // the quantile bounds at or below it), clamped to the grid as doubles
+    // before the conversion (a query may lie far outside).
+    int column(double u) const {
+      if (quantiles) return int(std::upper_bound(bu.begin(), bu.end(), u) - bu.begin());
+      return int(std::clamp((u - minu) * invu, 0.0, double(gu - 1)));
+    }
+    int row(double v) const {
+      if (quantiles) return int(std::upper_bound(bv.begin(), bv.end(), v) - bv.begin());
+      return int(std::clamp((v - minv) * invv, 0.0, double(gv - 1)));
+    }
+  };
 
   struct Entry {
     Vec3 p;
@@ -199,10 +192,16 @@ class WindowNearest {
   /// with, for each column c, the least coordinate u over the columns >= c
   /// (col_lo) and the greatest over the columns <= c (col_hi); rows alike.
   struct Set {
-    const std::vector<Vec3>* pts = nullptr;
     std::vector<int> start, fill, cell;
     std::vector<Entry> entries;
     std::vector<double> col_lo, col_hi, row_lo, row_hi;
+  };
+  /// A set's distinct positions in order of first occurrence, the index of
+  /// each one's first occurrence, and for each point the position it is at.
+  struct Unique {
+    std::vector<Vec3> pts;
+    std::vector<std::size_t> first;
+    std::vector<int> rep;
   };
 
   static std::size_t scan(const std::vector<Vec3>& pts, const Vec3& q) {
@@ -218,52 +217,101 @@ class WindowNearest {
     return best;
   }
 
-  // Monotone in the coordinate (rounding and truncation are; so is counting
-  // the quantile bounds at or below it), clamped to the grid as doubles
-  // before the conversion (a query may lie far outside).
-  int column(double u) const {
-    if (quantiles_) return int(std::upper_bound(bu_.begin(), bu_.end(), u) - bu_.begin());
-    return int(std::clamp((u - minu_) * invu_, 0.0, double(gu_ - 1)));
-  }
-  int row(double v) const {
-    if (quantiles_) return int(std::upper_bound(bv_.begin(), bv_.end(), v) - bv_.begin());
-    return int(std::clamp((v - minv_) * invv_, 0.0, double(gv_ - 1)));
+  /// A uniform grid of about `cells` square cells over the two widest axes of
+  /// the sources' bounding box (u the widest); false where its extents leave
+  /// the double range (then the plain scan).
+  static bool fit(Grid& g, std::initializer_list<const std::vector<Vec3>*> sources, std::size_t cells_wanted) {
+    Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    for (const std::vector<Vec3>* s : sources)
+      for (const Vec3& p : *s) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+    const Vec3 ext = hi - lo;
+    if (!ext.allFinite()) return false;  // an extent beyond the double range
+    int order[3] = {0, 1, 2};
+    std::sort(order, order + 3, [&](int i, int j) { return ext[i] > ext[j] || (ext[i] == ext[j] && i < j); });
+    g.au = order[0];
+    g.av = order[1];
+    const double eu = ext[g.au], ev = ext[g.av];
+    // ev / h = sqrt(cells ev / eu) rows.
+    const int cells = int(std::clamp<std::size_t>(cells_wanted, 1, std::size_t(1) << 30));
+    const double rows = eu > 0 && ev > 0 ? std::sqrt(ev / eu * cells) : 0.0;  // <= sqrt(cells)
+    g.gv = std::clamp(int(rows), 1, cells);
+    g.gu = eu > 0 ? std::max(1, cells / g.gv) : 1;
+    g.minu = lo[g.au];
+    g.minv = lo[g.av];
+    g.invu = eu > 0 ? g.gu / eu : 0.0;
+    g.invv = ev > 0 ? g.gv / ev : 0.0;
+    g.quantiles = false;
+    return std::isfinite(g.invu) && std::isfinite(g.invv);  // not for extents near the underflow
   }
 
-  /// The most points of one set in one cell.
-  int largest_cell() const {
+  /// The most points in one cell of s.
+  static int largest_cell(const Set& s) {
     int most = 0;
-    for (const Set& s : sets_)
-      for (std::size_t c = 0; c + 1 < s.start.size(); ++c) most = std::max(most, s.start[c + 1] - s.start[c]);
+    for (std::size_t c = 0; c + 1 < s.start.size(); ++c) most = std::max(most, s.start[c + 1] - s.start[c]);
     return most;
   }
 
-  /// bounds[c - 1], c = 1 .. n - 1: the coordinate `axis` of both sets' points
-  /// at rank c / n (a point at or above it is in column c or beyond).
-  void set_quantiles(int axis, int n, std::vector<double>& bounds) {
+  /// bounds[c - 1], c = 1 .. n - 1: the coordinate `axis` of pts at rank
+  /// c / n (a point at or above it is in column c or beyond).
+  void set_quantiles(const std::vector<Vec3>& pts, int axis, int n, std::vector<double>& bounds) {
     coords_.clear();
-    for (const Set& s : sets_)
-      for (const Vec3& p : *s.pts) coords_.push_back(p[axis]);
+    for (const Vec3& p : pts) coords_.push_back(p[axis]);
     std::sort(coords_.begin(), coords_.end());
     bounds.resize(std::size_t(n - 1));
     for (int c = 1; c < n; ++c) bounds[std::size_t(c - 1)] = coords_[coords_.size() * std::size_t(c) / std::size_t(n)];
   }
 
-  void bucket(Set& s) {
-    const std::vector<Vec3>& pts = *s.pts;
+  /// The distinct positions of pts (exact equality, so 0 and -0 are one).
+  void distinct(const std::vector<Vec3>& pts, Unique& u) {
+    std::size_t cap = 16;
+    while (cap < 2 * pts.size()) cap <<= 1;
+    table_.assign(cap, -1);
+    u.pts.clear();
+    u.first.clear();
+    u.rep.resize(pts.size());
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const Vec3& p = pts[i];
+      std::uint64_t h = 0;
+      for (int a = 0; a < 3; ++a) {
+        const double c = p[a] + 0.0;  // -0 + 0 is +0: one hash for equal coordinates
+        std::uint64_t bits;
+        std::memcpy(&bits, &c, sizeof bits);
+        h = (h ^ bits) * 0x9E3779B97F4A7C15ull;
+        h ^= h >> 29;
+      }
+      for (std::size_t slot = std::size_t(h) & (cap - 1);; slot = (slot + 1) & (cap - 1)) {
+        int& at = table_[slot];
+        if (at < 0) {
+          at = int(u.pts.size());
+          u.pts.push_back(p);
+          u.first.push_back(i);
+        } else if (u.pts[std::size_t(at)] != p) {
+          continue;
+        }
+        u.rep[i] = at;
+        break;
+      }
+    }
+  }
+
+  /// Buckets pts (point i with index (*index)[i], or i) by the cells of g.
+  static void bucket(const Grid& g, const std::vector<Vec3>& pts, const std::vector<std::size_t>* index, Set& s) {
     const std::size_t n = pts.size();
-    const int ncell = gu_ * gv_;
+    const int ncell = g.gu * g.gv;
     const double inf = std::numeric_limits<double>::infinity();
     s.start.assign(ncell + 1, 0);
     s.cell.resize(n);
-    s.col_lo.assign(gu_, inf);
-    s.col_hi.assign(gu_, -inf);
-    s.row_lo.assign(gv_, inf);
-    s.row_hi.assign(gv_, -inf);
+    s.col_lo.assign(g.gu, inf);
+    s.col_hi.assign(g.gu, -inf);
+    s.row_lo.assign(g.gv, inf);
+    s.row_hi.assign(g.gv, -inf);
     for (std::size_t i = 0; i < n; ++i) {
-      const double u = pts[i][au_], v = pts[i][av_];
-      const int cu = column(u), cv = row(v);
-      s.cell[i] = cu * gv_ + cv;
+      const double u = pts[i][g.au], v = pts[i][g.av];
+      const int cu = g.column(u), cv = g.row(v);
+      s.cell[i] = cu * g.gv + cv;
       ++s.start[s.cell[i] + 1];
       s.col_lo[cu] = std::min(s.col_lo[cu], u);
       s.col_hi[cu] = std::max(s.col_hi[cu], u);
@@ -273,11 +321,55 @@ class WindowNearest {
     for (int c = 0; c < ncell; ++c) s.start[c + 1] += s.start[c];
     s.entries.resize(n);
     s.fill.assign(s.start.begin(), s.start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) s.entries[s.fill[s.cell[i]]++] = {pts[i], i};
-    for (int c = gu_ - 2; c >= 0; --c) s.col_lo[c] = std::min(s.col_lo[c], s.col_lo[c + 1]);
-    for (int c = 1; c < gu_; ++c) s.col_hi[c] = std::max(s.col_hi[c], s.col_hi[c - 1]);
-    for (int c = gv_ - 2; c >= 0; --c) s.row_lo[c] = std::min(s.row_lo[c], s.row_lo[c + 1]);
-    for (int c = 1; c < gv_; ++c) s.row_hi[c] = std::max(s.row_hi[c], s.row_hi[c - 1]);
+    for (std::size_t i = 0; i < n; ++i) s.entries[s.fill[s.cell[i]]++] = {pts[i], index ? (*index)[i] : i};
+    for (int c = g.gu - 2; c >= 0; --c) s.col_lo[c] = std::min(s.col_lo[c], s.col_lo[c + 1]);
+    for (int c = 1; c < g.gu; ++c) s.col_hi[c] = std::max(s.col_hi[c], s.col_hi[c - 1]);
+    for (int c = g.gv - 2; c >= 0; --c) s.row_lo[c] = std::min(s.row_lo[c], s.row_lo[c + 1]);
+    for (int c = 1; c < g.gv; ++c) s.row_hi[c] = std::max(s.row_hi[c], s.row_hi[c - 1]);
+  }
+
+  /// out[index of q]: the index of the point of P nearest to q, for every
+  /// entry q of Q; both bucketed by g.
+  void search(const Grid& g, const Set& Q, const Set& P, std::vector<std::size_t>& out) {
+    const double inf = std::numeric_limits<double>::infinity();
+    for (int cu = 0; cu < g.gu; ++cu)
+      for (int cv = 0; cv < g.gv; ++cv) {
+        const int cell = cu * g.gv + cv;
+        const int qb = Q.start[cell], qe = Q.start[cell + 1];
+        if (qb == qe) continue;
+        // P's points of the 3 x 3 block, one run of entries per column.
+        int m = 0;
+        const int r0 = std::max(cv - 1, 0), r1 = std::min(cv + 1, g.gv - 1);
+        for (int c = std::max(cu - 1, 0), c1 = std::min(cu + 1, g.gu - 1); c <= c1; ++c)
+          for (int e = P.start[c * g.gv + r0], end = P.start[c * g.gv + r1 + 1]; e < end; ++e, ++m) {
+            const Entry& en = P.entries[e];
+            cx_[m] = en.p.x();
+            cy_[m] = en.p.y();
+            cz_[m] = en.p.z();
+            ci_[m] = en.index;
+          }
+        // Every point of P outside the block lies in a column >= cu + 2 or
+        // <= cu - 2, or a row >= cv + 2 or <= cv - 2.
+        const double beyond_u_hi = cu + 2 < g.gu ? P.col_lo[cu + 2] : inf;
+        const double beyond_u_lo = cu - 2 >= 0 ? P.col_hi[cu - 2] : -inf;
+        const double beyond_v_hi = cv + 2 < g.gv ? P.row_lo[cv + 2] : inf;
+        const double beyond_v_lo = cv - 2 >= 0 ? P.row_hi[cv - 2] : -inf;
+        for (int qi = qb; qi < qe; ++qi) {
+          const Entry& qen = Q.entries[qi];
+          const Vec3& q = qen.p;
+          // The distances (independent of one another) and their minimum ...
+          double bd = block_distances(q, m);
+          distances_ += std::size_t(m);
+          // ... then the lowest index at that minimum.
+          std::size_t best = lowest_index_at(bd, m);
+          const double qu = q[g.au], qv = q[g.av];
+          const double gu = std::min(beyond_u_hi - qu, qu - beyond_u_lo);
+          const double gv = std::min(beyond_v_hi - qv, qv - beyond_v_lo);
+          const double gap = std::max(std::min(gu, gv), 0.0);
+          if (!(gap * gap * kShrink > bd)) rings(g, P, q, cu, cv, bd, best);
+          out[qen.index] = best;
+        }
+      }
   }
 
   /// dist_[j] for the m gathered points, and their minimum (+inf if none).
@@ -325,12 +417,13 @@ class WindowNearest {
     return best;
   }
 
-  /// Continues the search for q (in cell (qc, qr), its 3 x 3 block done) ring
-  /// by ring from ring 2, lexicographically on (squared distance, index).
-  void rings(const Set& P, const Vec3& q, int qc, int qr, double& bd, std::size_t& best) const {
-    const double qu = q[au_], qv = q[av_];
+  /// Continues the search for q (in cell (qc, qr) of g, its 3 x 3 block
+  /// done) ring by ring from ring 2, lexicographically on (squared distance,
+  /// index).
+  void rings(const Grid& g, const Set& P, const Vec3& q, int qc, int qr, double& bd, std::size_t& best) const {
+    const double qu = q[g.au], qv = q[g.av];
     auto scan_cell = [&](int cu, int cv) {
-      const int cell = cu * gv_ + cv;
+      const int cell = cu * g.gv + cv;
       distances_ += std::size_t(P.start[cell + 1] - P.start[cell]);
       for (int e = P.start[cell], end = P.start[cell + 1]; e < end; ++e) {
         const Entry& en = P.entries[e];
@@ -352,37 +445,38 @@ class WindowNearest {
     auto visit = [&](int cu, int cv) {
       if (!pruned(gap_u(cu), gap_v(cv))) scan_cell(cu, cv);
     };
-    const int kmax = std::max({qc, gu_ - 1 - qc, qr, gv_ - 1 - qr});
+    const int kmax = std::max({qc, g.gu - 1 - qc, qr, g.gv - 1 - qr});
     for (int k = 2; k <= kmax; ++k) {
       // Every point of ring k or beyond lies in a column >= qc + k or <= qc - k,
       // or a row >= qr + k or <= qr - k.
-      double g = std::numeric_limits<double>::infinity();
-      if (qc + k < gu_) g = std::min(g, P.col_lo[qc + k] - qu);
-      if (qc - k >= 0) g = std::min(g, qu - P.col_hi[qc - k]);
-      if (qr + k < gv_) g = std::min(g, P.row_lo[qr + k] - qv);
-      if (qr - k >= 0) g = std::min(g, qv - P.row_hi[qr - k]);
-      if (pruned(g, 0.0)) break;
-      const int c0 = std::max(qc - k, 0), c1 = std::min(qc + k, gu_ - 1);
+      double gap = std::numeric_limits<double>::infinity();
+      if (qc + k < g.gu) gap = std::min(gap, P.col_lo[qc + k] - qu);
+      if (qc - k >= 0) gap = std::min(gap, qu - P.col_hi[qc - k]);
+      if (qr + k < g.gv) gap = std::min(gap, P.row_lo[qr + k] - qv);
+      if (qr - k >= 0) gap = std::min(gap, qv - P.row_hi[qr - k]);
+      if (pruned(gap, 0.0)) break;
+      const int c0 = std::max(qc - k, 0), c1 = std::min(qc + k, g.gu - 1);
       if (qr - k >= 0)
         for (int c = c0; c <= c1; ++c) visit(c, qr - k);
-      if (qr + k < gv_)
+      if (qr + k < g.gv)
         for (int c = c0; c <= c1; ++c) visit(c, qr + k);
-      const int rr0 = std::max(qr - k + 1, 0), rr1 = std::min(qr + k - 1, gv_ - 1);
+      const int rr0 = std::max(qr - k + 1, 0), rr1 = std::min(qr + k - 1, g.gv - 1);
       if (qc - k >= 0)
         for (int r = rr0; r <= rr1; ++r) visit(qc - k, r);
-      if (qc + k < gu_)
+      if (qc + k < g.gu)
         for (int r = rr0; r <= rr1; ++r) visit(qc + k, r);
     }
   }
 
-  static constexpr int kMaxPerCell = 64;  ///< a uniform grid with a fuller cell: quantile columns and rows
-
-  bool scan_ = true;
-  bool quantiles_ = false;  ///< columns and rows at the coordinates' quantiles (bu_, bv_), not uniform
-  int au_ = 0, av_ = 1, gu_ = 1, gv_ = 1;
-  double minu_ = 0, minv_ = 0, invu_ = 0, invv_ = 0;
-  std::vector<double> bu_, bv_, coords_;
-  Set sets_[2];
+  Mode mode_ = Mode::scan;
+  const std::vector<Vec3>* pts_[2] = {nullptr, nullptr};
+  Grid shared_, own_;     ///< the grid of both sets; of one target's distinct positions
+  Set sets_[2];           ///< both sets by shared_
+  Set target_, queries_;  ///< a target's and the queries' distinct positions by own_
+  Unique unique_[2];
+  std::vector<std::size_t> answer_;  ///< per distinct query, its nearest point
+  std::vector<int> table_;           ///< distinct()'s hash table
+  std::vector<double> coords_;
   std::vector<double> cx_, cy_, cz_, dist_;  ///< the gathered block, and its distances
   std::vector<std::size_t> ci_;
 

@@ -259,3 +259,31 @@ TEST_CASE("window nearest-neighbour search: NaN, huge and tiny coordinates as th
     CHECK(mismatches(pts, nan_query) == 0);
   }
 }
+
+TEST_CASE("window nearest-neighbour search: a window against its coarsely quantized copy stays exact and cheap") {
+  // The windows of a mesh quantized to 2 bits against the original's: one set
+  // spread over a patch, the other piled on a few lattice positions (hundreds
+  // of exact duplicates each). Both directions, as MSDM's eq. 12 asks.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const int n = 4000;
+  std::vector<Vec3> patch, piled;
+  for (int i = 0; i < n; ++i) {
+    const double u = unit(rng), v = unit(rng);
+    patch.push_back(Vec3(u, v, 0.2 * u * u - 0.1 * v));
+    Vec3 q = patch.back();
+    for (int a = 0; a < 3; ++a) q[a] = std::round(q[a] * 1.5) / 1.5;  // 4 lattice values over [-1, 1]
+    piled.push_back(q);
+  }
+  for (const bool from_patch : {true, false}) {
+    const std::vector<Vec3>& pts = from_patch ? piled : patch;
+    const std::vector<Vec3>& queries = from_patch ? patch : piled;
+    CHECK(mismatches(pts, queries) == 0);
+    std::vector<std::size_t> got;
+    const std::size_t measured = msdm::detail::nearest_indices(pts, queries, got);
+    MESSAGE("distances measured for ", n, " queries from the ", std::string(from_patch ? "patch" : "lattice"), ": ",
+            measured);
+    // A scan per query measures n * n (16M).
+    CHECK(measured < std::size_t(n) * 100);
+  }
+}
