@@ -85,25 +85,32 @@ std::vector<AttackOutcome> run_attacks(const Mesh& marked, const std::string& ke
       o.ber = std::numeric_limits<double>::quiet_NaN();
       o.note = e.what();
     }
-    if (a.name == "reordering") {
-      // Positions are unchanged: score the attacked mesh with its vertices put
-      // back in the marked mesh's order (the permutation is known), because
-      // the projection mode cannot tell coincident vertices (split
-      // non-manifold vertices) apart.
-      std::vector<int> order;
-      const Mesh again = reorder_vertices(marked, seed, &order);
-      Mesh back = marked;
-      for (std::size_t i = 0; i < order.size(); ++i)
-        back.set_point(back.vertex_handle(unsigned(order[i])), attacked.point(attacked.vertex_handle(unsigned(i))));
-      (void)again;
-      o.value = scorer.score(back);
-      o.metric = score_metric_name(scorer.metric());
-    } else if (a.keeps_connectivity) {
-      o.value = scorer.score(attacked);
-      o.metric = score_metric_name(scorer.metric());
-    } else {
-      o.value = scorer.score_any(attacked);
-      o.metric = scorer.any_name();
+    // An attack whose result cannot be scored (a quantization that leaves
+    // no triangle with an area, say) keeps its row: no value, and why.
+    try {
+      if (a.name == "reordering") {
+        // Positions are unchanged: score the attacked mesh with its vertices put
+        // back in the marked mesh's order (the permutation is known), because
+        // the projection mode cannot tell coincident vertices (split
+        // non-manifold vertices) apart.
+        std::vector<int> order;
+        const Mesh again = reorder_vertices(marked, seed, &order);
+        Mesh back = marked;
+        for (std::size_t i = 0; i < order.size(); ++i)
+          back.set_point(back.vertex_handle(unsigned(order[i])), attacked.point(attacked.vertex_handle(unsigned(i))));
+        (void)again;
+        o.metric = score_metric_name(scorer.metric());
+        o.value = scorer.score(back);
+      } else if (a.keeps_connectivity) {
+        o.metric = score_metric_name(scorer.metric());
+        o.value = scorer.score(attacked);
+      } else {
+        o.metric = scorer.any_name();
+        o.value = scorer.score_any(attacked);
+      }
+    } catch (const Error& e) {
+      o.value = std::numeric_limits<double>::quiet_NaN();
+      o.note += std::string(o.note.empty() ? "" : "; ") + "not scored: " + e.what();
     }
     out.push_back(std::move(o));
   }

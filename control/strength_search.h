@@ -56,10 +56,10 @@ struct AttackOutcome {
   double parameter = 0.0;
   bool has_parameter = true;
   double ber = 0.0;        ///< bit error rate of the detection after the attack
-  double value = 0.0;      ///< score of the attacked mesh against the marked one
+  double value = 0.0;      ///< score of the attacked mesh against the marked one (NaN: not scored, see note)
   std::string metric;      ///< the metric of `value` (projection mode when the connectivity changed)
   std::size_t vertices = 0;  ///< vertex count of the attacked mesh
-  std::string note;        ///< why detection could not run (empty when it ran)
+  std::string note;        ///< why detection or scoring could not run (empty when both ran)
 };
 
 /// The simplification step of the attacks run_attacks makes: a copy of

@@ -267,6 +267,33 @@ TEST_CASE("attacks: distortionless ones keep the mark, the list and its scores")
   CHECK(rows[1].value < rows[2].value);
 }
 
+TEST_CASE("attacks: a result the metric refuses keeps its row, without a value and with the reason") {
+  // A small sphere and, far from it, an isolated vertex that sets the
+  // bounding box: quantizing to 8 bits puts every vertex of the sphere on one
+  // lattice position (steps of 1/255 against a diameter of 2e-4), a mesh
+  // without surface that MSDM refuses. The other attacks are scored as usual.
+  Mesh m = msdm::test::make_sphere(1e-4, 2);
+  m.add_vertex(Mesh::Point(1.0, 1.0, 1.0));
+  const std::vector<int> payload = random_payload(4, 2);
+  const MeshScorer scorer(m, ScoreMetric::msdm);
+  const std::vector<AttackOutcome> rows = run_attacks(m, "refused", payload, scorer);
+  REQUIRE(rows.size() == 15);
+  int refused = 0;
+  for (const AttackOutcome& r : rows) {
+    CHECK(r.metric == (r.name == "simplification" ? "msdm_projected" : "msdm"));
+    if (std::isnan(r.value)) {
+      ++refused;
+      CHECK(r.name == "quantization");
+      CHECK(r.note.find("not scored: MSDM: the test mesh has no surface") != std::string::npos);
+    } else {
+      CHECK(r.value >= 0.0);
+    }
+    if (r.name == "quantization" && r.parameter == 8) CHECK(std::isnan(r.value));
+    if (r.name == "noise" || r.name == "smoothing") CHECK(std::isfinite(r.value));
+  }
+  CHECK(refused >= 1);
+}
+
 TEST_CASE("attacks: the simplification step is injectable; run_attacks' is msdm::simplify in quadric order") {
   const Mesh m = bumpy();
   const std::size_t n = m.n_vertices();
@@ -344,6 +371,22 @@ TEST_CASE("msdm watermark: embed, detect and attack JSON contracts") {
     for (const char* k : {"name", "parameter", "ber", "value"}) CHECK(a.contains(k));
   CHECK(j["attacks"][13]["name"] == "similarity");
   CHECK(j["attacks"][13]["ber"] == 0.0);
+
+  // An attack the metric cannot score: its value is null, with a note, and
+  // the command still succeeds (the small sphere and far vertex of the test
+  // above, through a file).
+  Mesh tiny = test::make_sphere(1e-4, 2);
+  tiny.add_vertex(Mesh::Point(1.0, 1.0, 1.0));
+  const std::string tiny_path = test::temp_path("wm_tiny.off");
+  save_mesh(tiny_path, tiny);
+  REQUIRE(test::run_tool("watermark attack " + q(tiny_path) + " --key abc --payload 1011 --json", &o, &e) == 0);
+  j = json::parse(o);
+  REQUIRE(j["attacks"].size() == 15);
+  CHECK(j["attacks"][6]["name"] == "quantization");
+  CHECK(j["attacks"][6]["parameter"] == 8);
+  CHECK(j["attacks"][6]["value"].is_null());
+  CHECK(j["attacks"][6]["note"].get<std::string>().find("no surface") != std::string::npos);
+  CHECK(j["attacks"][0]["value"].is_number());
 }
 
 TEST_CASE("msdm watermark: bad input and usage exit codes") {

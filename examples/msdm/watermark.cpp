@@ -174,7 +174,7 @@ int run_attack(const WatermarkOptions& o) {
       a["name"] = r.name;
       a["parameter"] = r.has_parameter ? nlohmann::ordered_json(r.parameter) : nlohmann::ordered_json();
       a["ber"] = number_or_null(r.ber);
-      a["value"] = r.value;
+      a["value"] = number_or_null(r.value);
       a["metric"] = r.metric;
       a["vertices"] = r.vertices;
       if (!r.note.empty()) a["note"] = r.note;
@@ -189,9 +189,10 @@ int run_attack(const WatermarkOptions& o) {
                              mesh.n_vertices(), payload.size(), clean);
     std::cout << fmt::format("{:<16} {:>10} {:>8} {:>12}  {}\n", "attack", "parameter", "BER", "score", "metric");
     for (const AttackOutcome& r : rows)
-      std::cout << fmt::format("{:<16} {:>10} {:>8} {:>12.6g}  {}{}\n", r.name,
+      std::cout << fmt::format("{:<16} {:>10} {:>8} {:>12}  {}{}\n", r.name,
                                r.has_parameter ? fmt::format("{:g}", r.parameter) : std::string("-"),
-                               std::isnan(r.ber) ? std::string("-") : fmt::format("{:.4f}", r.ber), r.value, r.metric,
+                               std::isnan(r.ber) ? std::string("-") : fmt::format("{:.4f}", r.ber),
+                               std::isnan(r.value) ? std::string("-") : fmt::format("{:.6g}", r.value), r.metric,
                                r.note.empty() ? "" : "  (" + r.note + ")");
   }
   return 0;
