@@ -60,18 +60,22 @@ Vec3 closest_on_edges(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c
   return d1 <= d2 ? q1 : q2;
 }
 
+// |ab x ac| (n) below ~64 ulp of |ab| |ac| is rounding noise: the triangle
+// is a segment or a point (zero area, collinear or repeated vertices). Its
+// inradius |n| / perimeter is then below 1e-14 of its size, so the closest
+// point of its edges is the closest point of the triangle.
+inline bool flat(const Vec3& ab, const Vec3& ac, double nn) {
+  constexpr double kNoise = 64.0 * std::numeric_limits<double>::epsilon();
+  return !(nn > kNoise * kNoise * ab.squaredNorm() * ac.squaredNorm());
+}
+
 // The body of closest_point_on_triangle, inlined into the search loop.
 inline Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 ab = b - a;
   const Vec3 ac = c - a;
   const Vec3 n = ab.cross(ac);
   const double nn = n.squaredNorm();
-  // |ab x ac| below ~64 ulp of |ab| |ac| is rounding noise: the triangle is
-  // a segment or a point (zero area, collinear or repeated vertices). Its
-  // inradius |n| / perimeter is then below 1e-14 of its size, so the
-  // closest point of its edges is the closest point of the triangle.
-  constexpr double kNoise = 64.0 * std::numeric_limits<double>::epsilon();
-  if (!(nn > kNoise * kNoise * ab.squaredNorm() * ac.squaredNorm())) return closest_on_edges(p, a, b, c);
+  if (flat(ab, ac, nn)) return closest_on_edges(p, a, b, c);
 
   // Voronoi regions of the vertices, edges and interior (Ericson, Real-Time
   // Collision Detection, 5.1.5).
@@ -123,6 +127,18 @@ struct PointHash {
     std::size_t h = 0;
     for (int k = 0; k < 3; ++k) h = h * 0x9E3779B97F4A7C15ULL ^ std::hash<double>()(p[k]);
     return h;
+  }
+};
+
+// A triangle's corners in order, and their hash (equal corners alike).
+struct Corners {
+  Vec3 a, b, c;
+  bool operator==(const Corners& o) const { return a == o.a && b == o.b && c == o.c; }
+};
+struct CornersHash {
+  std::size_t operator()(const Corners& t) const {
+    const PointHash h;
+    return (h(t.a) * 0x9E3779B97F4A7C15ULL ^ h(t.b)) * 0x9E3779B97F4A7C15ULL ^ h(t.c);
   }
 };
 
@@ -347,11 +363,14 @@ ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std:
     // Radii only: the centres are recomputed where they are stored (the same
     // bits), so that no array of them is needed meanwhile.
     std::vector<double> radius(nf);
+    std::vector<char> is_flat(nf);
 #pragma omp parallel for schedule(static)
     for (std::int64_t f = 0; f < nf; ++f) {
       const Triangle t{points[triangles[f][0]], points[triangles[f][1]], points[triangles[f][2]]};
       Vec3 centre;
       bounding_sphere(t, &centre, &radius[f]);
+      const Vec3 ab = t.b - t.a, ac = t.c - t.a;
+      is_flat[f] = flat(ab, ac, ab.cross(ac).squaredNorm());
     }
 
     // Radius classes: from the largest radius R down, a class takes every
@@ -359,21 +378,27 @@ ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std:
     // member's own radius); triangles of radius 0 join the last class. The cuts
     // follow the data, so a mesh of near-uniform triangles gets a single class.
     // One pass over the triangles per class.
-    // Triangles whose three corners are one point, at a point where an
-    // earlier such triangle is, can never win: their distance is that of the
-    // earlier one, bit for bit, and the tie rule takes the lower face index.
-    // They are left out (class -2), so that thousands of them stacked at one
-    // point (junk of a broken exporter) do not make every query near it test
-    // them all.
+    // A flat triangle (a point or a segment) whose corners, in order, are
+    // those of an earlier flat triangle can never win: its distance is that of
+    // the earlier one, bit for bit (the same computation on the same
+    // coordinates), and the tie rule takes the lower face index. Such copies
+    // are left out (class -2), so that thousands of them stacked at one point
+    // or along one segment (junk of a broken exporter; a mesh quantized to a
+    // few bits, whose collapsed faces pile up between a few lattice
+    // positions) do not make every query near them test them all. Only flat
+    // triangles are hashed: a sound mesh has few.
     std::vector<int> class_of(nf, -1);
     {
-      std::unordered_set<Vec3, PointHash> seen;
+      std::unordered_set<Corners, CornersHash> seen;
       for (std::int64_t f = 0; f < nf; ++f)
-        if (radius[f] == 0.0) {
-          const Vec3& a = points[triangles[f][0]];
-          if (a.allFinite() && !seen.insert(a + Vec3::Zero()).second) class_of[f] = -2;  // + 0: -0 as 0
+        if (is_flat[f]) {
+          // + 0: -0 as 0 (they compare equal, and give the same distances)
+          const Corners t{points[triangles[f][0]] + Vec3::Zero(), points[triangles[f][1]] + Vec3::Zero(),
+                          points[triangles[f][2]] + Vec3::Zero()};
+          if (t.a.allFinite() && t.b.allFinite() && t.c.allFinite() && !seen.insert(t).second) class_of[f] = -2;
         }
     }
+    std::vector<char>().swap(is_flat);
     int n_classes = 0;
     double top = 0.0;
     for (std::int64_t f = 0; f < nf; ++f) top = std::max(top, radius[f]);
@@ -381,7 +406,7 @@ ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std:
       const double cut = 0.5 * top;
       double next = 0.0;
       for (std::int64_t f = 0; f < nf; ++f) {
-        if (class_of[f] >= 0) continue;
+        if (class_of[f] != -1) continue;  // classed, or left out
         if (radius[f] >= cut)
           class_of[f] = n_classes;
         else

@@ -361,3 +361,38 @@ TEST_CASE("thousands of point triangles stacked at one point: exact, and a query
   CHECK(at.face == int(sphere.triangles.size()));  // the first of the stack
   CHECK(at.distance == 0.0);
 }
+
+TEST_CASE("thousands of segment triangles stacked along a few segments: exact, and a query there tests a few") {
+  // What a mesh quantized to 2 bits is made of: faces collapsed onto the
+  // segments between a few lattice positions, thousands on each, with their
+  // corners in a few orders. A copy of an earlier flat triangle (the same
+  // corners in the same order) is left out of the index; before, a query
+  // near the segments tested every copy.
+  const msdm::Surface sphere = surface_of(msdm::test::add_noise(msdm::test::make_sphere(1.0, 3), 1e-3, 8));
+  std::vector<Vec3> points = sphere.points;
+  Triangles tris = sphere.triangles;
+  const Vec3 p(0.2, -0.1, 0.05), q(0.45, 0.1, -0.05), r(0.2, 0.3, 0.05);
+  const std::array<std::array<Vec3, 3>, 5> shapes = {{{p, p, q}, {p, q, q}, {q, p, p}, {p, q, p}, {q, r, r}}};
+  for (int k = 0; k < 6000; ++k) {
+    const int i = int(points.size());
+    const std::array<Vec3, 3>& s3 = shapes[std::size_t(k % 5)];
+    points.insert(points.end(), {s3[0], s3[1], s3[2]});
+    tris.push_back({i, i + 1, i + 2});
+    if (k == 3000) {  // a real triangle (not flat) among them, twice: both stay
+      points.insert(points.end(), {r, r + Vec3(0.1, 0.0, 0.0), r + Vec3(0.0, 0.1, 0.02)});
+      tris.push_back({i + 3, i + 4, i + 5});
+      tris.push_back({i + 3, i + 4, i + 5});
+    }
+  }
+  std::vector<Vec3> queries = random_points(300, Vec3::Constant(-1.2), Vec3::Constant(1.2), 10);
+  for (int k = 0; k < 200; ++k) queries.push_back(p + (q - p) * (k / 199.0) + 1e-3 * Vec3(k % 3, k % 5, k % 7));
+  queries.push_back(p);
+  queries.push_back(0.5 * (p + q));
+  compare_with_brute_force(points, tris, queries);
+  const ClosestPointIndex index(points, tris);
+  const std::uint64_t before = msdm::detail::closest_point_tests();
+  const SurfacePoint at = index.closest(0.5 * (p + q) + Vec3(0.0, 0.0, 1e-4));
+  // 1,200 copies of each shape: a query near p-q tested 4,800 of them before.
+  CHECK(msdm::detail::closest_point_tests() - before < 300);
+  CHECK(at.face == int(sphere.triangles.size()));  // the first (p, p, q) of the stack
+}
