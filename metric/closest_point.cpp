@@ -13,6 +13,14 @@
 // traversal). The bound is conservative, so the result is exact: the same
 // triangle and the same distance as a brute-force loop over all triangles.
 //
+// A query far from a flat stretch of surface defeats the spheres: every
+// sphere of a whole disc of triangles reaches within the best distance. A
+// query that needs more than kSphereSearchBudget exact tests (sound meshes
+// need at most a few hundred) starts again in a bounding-box tree over the
+// same triangles (BoxTree, built on the first such query), whose boxes a
+// flat surface makes thin: bimba flattened onto a plane and seen from 4 of
+// its sizes away, 4,608 tests per query became 537.
+//
 // Tie rule (SPEC): the winner is the lowest face index among the triangles
 // whose distance is <= dmin + tol(dmin), with
 //     tol(d) = 1e-12 * d + 1e-14 * diagonal,
@@ -35,6 +43,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <mutex>
+#include <numeric>
 #include <string>
 #include <unordered_set>
 
@@ -201,6 +211,119 @@ void bounding_sphere(const Triangle& t, Vec3* centre, double* radius) {
   *radius = std::max({(t.a - o).norm(), (t.b - o).norm(), (t.c - o).norm()});
 }
 
+// A bounding-box tree over the same triangles, for the queries the sphere
+// search handles badly: a query far from a flat stretch of surface (a mesh
+// flattened onto a plane, compared with the original from afar) finds the
+// centres of a whole disc of triangles within best + R of it, where the
+// triangles' own boxes would exclude nearly all. Built on the first such
+// query; searched depth first, the nearer child first, a node skipped when
+// its box is farther than best + tol(best) (the same margins as the sphere
+// search: relative 1e-9 and the slack). A box holds its triangles, so a
+// skipped triangle is beyond the final minimum's tie limit: exact, the same
+// candidates within that limit and so the same answer as the sphere search.
+struct BoxNode {
+  double lo[3], hi[3];
+  int first, count;  // a leaf: members [first, first + count); count 0: children first, first + 1
+};
+
+struct BoxTree {
+  static constexpr int kLeafSize = 4;
+  static constexpr int kMaxDepth = 96;  // median splits: about log2(triangles / kLeafSize) levels
+  std::vector<Member> members;          // in leaf order
+  std::vector<BoxNode> nodes;           // nodes[0] the root
+
+  BoxTree(const std::vector<Vec3>& points, std::vector<Member> list);
+
+  static double box_distance2(const BoxNode& n, const double q[3]) {
+    double s = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const double d = std::max({n.lo[k] - q[k], q[k] - n.hi[k], 0.0});
+      s += d * d;
+    }
+    return s;
+  }
+};
+
+// Each node's members split at the median of their centroids along the
+// widest axis of the centroids' box, down to kLeafSize members; the boxes
+// bottom up (children come after their parent).
+BoxTree::BoxTree(const std::vector<Vec3>& points, std::vector<Member> list) : members(std::move(list)) {
+  const int n = int(members.size());
+  std::vector<Vec3> centroid(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const auto& v = members[std::size_t(i)].v;
+    centroid[std::size_t(i)] = (points[v[0]] + points[v[1]] + points[v[2]]) / 3.0;
+  }
+  std::vector<int> order(static_cast<std::size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
+  struct Range {
+    int node, begin, end, depth;
+  };
+  std::vector<Range> work;
+  if (n > 0) {
+    nodes.push_back(BoxNode{});
+    work.push_back({0, 0, n, 0});
+  }
+  while (!work.empty()) {
+    const Range r = work.back();
+    work.pop_back();
+    if (r.depth > kMaxDepth) throw Error("closest-point index: the box tree is deeper than its search stack");
+    if (r.end - r.begin <= kLeafSize) {
+      nodes[std::size_t(r.node)].first = r.begin;
+      nodes[std::size_t(r.node)].count = r.end - r.begin;
+      continue;
+    }
+    Vec3 clo = Vec3::Constant(std::numeric_limits<double>::infinity()), chi = -clo;
+    for (int i = r.begin; i < r.end; ++i) {
+      clo = clo.cwiseMin(centroid[std::size_t(order[std::size_t(i)])]);
+      chi = chi.cwiseMax(centroid[std::size_t(order[std::size_t(i)])]);
+    }
+    const Vec3 ext = chi - clo;
+    int axis = 0;
+    if (ext[1] > ext[axis]) axis = 1;
+    if (ext[2] > ext[axis]) axis = 2;
+    const int mid = r.begin + (r.end - r.begin) / 2;
+    std::nth_element(order.begin() + r.begin, order.begin() + mid, order.begin() + r.end, [&](int x, int y) {
+      const double cx = centroid[std::size_t(x)][axis], cy = centroid[std::size_t(y)][axis];
+      return cx < cy || (cx == cy && x < y);
+    });
+    const int child = int(nodes.size());
+    nodes[std::size_t(r.node)].first = child;
+    nodes[std::size_t(r.node)].count = 0;
+    nodes.push_back(BoxNode{});
+    nodes.push_back(BoxNode{});
+    work.push_back({child, r.begin, mid, r.depth + 1});
+    work.push_back({child + 1, mid, r.end, r.depth + 1});
+  }
+  std::vector<Vec3>().swap(centroid);
+  {
+    std::vector<Member> sorted(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) sorted[std::size_t(i)] = members[std::size_t(order[std::size_t(i)])];
+    members.swap(sorted);
+  }
+  for (std::size_t k = nodes.size(); k-- > 0;) {
+    BoxNode& node = nodes[k];
+    if (node.count > 0) {
+      Vec3 blo = Vec3::Constant(std::numeric_limits<double>::infinity()), bhi = -blo;
+      for (int i = node.first; i < node.first + node.count; ++i)
+        for (int c = 0; c < 3; ++c) {
+          blo = blo.cwiseMin(points[members[std::size_t(i)].v[c]]);
+          bhi = bhi.cwiseMax(points[members[std::size_t(i)].v[c]]);
+        }
+      for (int c = 0; c < 3; ++c) {
+        node.lo[c] = blo[c];
+        node.hi[c] = bhi[c];
+      }
+    } else {
+      const BoxNode &a = nodes[std::size_t(node.first)], &b = nodes[std::size_t(node.first) + 1];
+      for (int c = 0; c < 3; ++c) {
+        node.lo[c] = std::min(a.lo[c], b.lo[c]);
+        node.hi[c] = std::max(a.hi[c], b.hi[c]);
+      }
+    }
+  }
+}
+
 }  // namespace
 
 struct ClosestPointIndex::Impl {
@@ -208,8 +331,12 @@ struct ClosestPointIndex::Impl {
   std::vector<std::unique_ptr<RadiusClass>> classes;  // searched in this order (most populated first)
   double absolute_tolerance = 0.0;   // 1e-14 * diagonal
   double slack = 0.0;                // absolute search margin for coordinate rounding
+  mutable std::once_flag tree_once;  // the box tree, built on the first query that needs it
+  mutable std::unique_ptr<BoxTree> tree;
 
   SurfacePoint closest(const Vec3& q, std::vector<Candidate>& candidates) const;
+  // The box tree's search for q; what closest() falls back to.
+  void closest_by_boxes(const Vec3& q, std::vector<Candidate>& candidates, double& best) const;
 };
 
 namespace {
@@ -228,9 +355,9 @@ namespace {
 class BoundedSearch {
  public:
   BoundedSearch(double absolute_tolerance, double slack, const RadiusClass& cls, const Vec3& q, double* best,
-                std::vector<Candidate>* candidates)
+                std::vector<Candidate>* candidates, std::uint64_t budget)
       : absolute_tolerance_(absolute_tolerance), slack_(slack), cls_(cls), q_(q), best_(best),
-        candidates_(candidates) {
+        candidates_(candidates), budget_(budget) {
     update_radius();
   }
 
@@ -240,6 +367,10 @@ class BoundedSearch {
     const Member& m = cls_.members[i];
     const double reach = (*best_ + tie_tolerance(*best_, absolute_tolerance_) + m.radius) * (1.0 + 1e-9) + slack_;
     if (centre_dist2 > reach * reach) return true;
+    if (tests_ == budget_) {  // too many for this search: stop it (closest() takes the box tree)
+      over_ = true;
+      return false;
+    }
     const std::vector<Vec3>& pts = *cls_.points;
     ++tests_;
     const Vec3 p = closest_on_triangle(q_, pts[m.v[0]], pts[m.v[1]], pts[m.v[2]]);
@@ -256,6 +387,7 @@ class BoundedSearch {
   double worstDist() const { return radius2_; }
   bool full() const { return true; }
   std::uint64_t tests() const { return tests_; }
+  bool over_budget() const { return over_; }
 
  private:
   void update_radius() {
@@ -282,22 +414,96 @@ class BoundedSearch {
   std::vector<Candidate>* candidates_;
   double radius2_ = 0.0;
   std::uint64_t tests_ = 0;  // exact triangle tests made
+  std::uint64_t budget_;     // the most tests it may make
+  bool over_ = false;        // stopped at the budget
 };
 
 }  // namespace
+
+// Exact tests the sphere search may make for one query before it hands the
+// query to the box tree. The most measured on sound meshes: 235 (a vertex of
+// the 438k dragon against its noisy copy; 118 at 112k, at most 36 on the
+// mepp2 pairs); a query 4 mesh sizes above bimba flattened onto a plane made
+// 4,608.
+constexpr std::uint64_t kSphereSearchBudget = 512;
 
 SurfacePoint ClosestPointIndex::Impl::closest(const Vec3& q, std::vector<Candidate>& candidates) const {
   candidates.clear();
   double best = std::numeric_limits<double>::infinity();
   const double query[3] = {q.x(), q.y(), q.z()};
+  std::uint64_t tests = 0;
+  bool over = false;
   for (const auto& cls : classes) {
-    BoundedSearch search(absolute_tolerance, slack, *cls, q, &best, &candidates);
+    BoundedSearch search(absolute_tolerance, slack, *cls, q, &best, &candidates, kSphereSearchBudget - tests);
     cls->tree->findNeighbors(search, query, nanoflann::SearchParams());
-    triangle_tests += search.tests();
+    tests += search.tests();
+    if ((over = search.over_budget())) break;
+  }
+  triangle_tests += tests;
+  if (over) {
+    // Start again with the box tree (the same answer; see BoxTree).
+    std::call_once(tree_once, [this] {
+      std::vector<Member> all;
+      for (const auto& cls : classes) all.insert(all.end(), cls->members.begin(), cls->members.end());
+      tree = std::make_unique<BoxTree>(points, std::move(all));
+    });
+    candidates.clear();
+    best = std::numeric_limits<double>::infinity();
+    closest_by_boxes(q, candidates, best);
   }
   // SPEC tie rule: lowest face index within the tolerance of the minimum
   // (face -1 only with non-finite coordinates).
   return detail::pick_tie_winner(candidates, best, absolute_tolerance, q);
+}
+
+void ClosestPointIndex::Impl::closest_by_boxes(const Vec3& q, std::vector<Candidate>& candidates,
+                                               double& best) const {
+  const BoxTree& t = *tree;
+  if (t.nodes.empty()) return;
+  const double query[3] = {q.x(), q.y(), q.z()};
+  auto reach2 = [&] {
+    if (!(best < std::numeric_limits<double>::infinity())) return std::numeric_limits<double>::infinity();
+    const double r = (best + tie_tolerance(best, absolute_tolerance)) * (1.0 + 1e-9) + slack;
+    return std::max(r * r, std::numeric_limits<double>::min());
+  };
+  struct Entry {
+    int node;
+    double d2;
+  };
+  Entry stack[BoxTree::kMaxDepth + 2];  // one pending sibling per level, and the root
+  int top = 0;
+  stack[top++] = {0, BoxTree::box_distance2(t.nodes[0], query)};
+  std::uint64_t tests = 0;
+  double limit2 = reach2();
+  while (top > 0) {
+    const Entry e = stack[--top];
+    if (e.d2 > limit2) continue;
+    const BoxNode& n = t.nodes[std::size_t(e.node)];
+    if (n.count > 0) {
+      for (int i = n.first, end = n.first + n.count; i < end; ++i) {
+        const Member& m = t.members[std::size_t(i)];
+        ++tests;
+        const Vec3 p = closest_on_triangle(q, points[m.v[0]], points[m.v[1]], points[m.v[2]]);
+        const double d = (q - p).norm();
+        if (d < best) {
+          best = d;
+          limit2 = reach2();
+        }
+        if (d <= best + tie_tolerance(best, absolute_tolerance)) candidates.push_back({d, m.face, p});
+      }
+      continue;
+    }
+    const double d0 = BoxTree::box_distance2(t.nodes[std::size_t(n.first)], query);
+    const double d1 = BoxTree::box_distance2(t.nodes[std::size_t(n.first) + 1], query);
+    // The nearer child on top of the stack. NaN distances (a non-finite
+    // query) compare false: the child is kept, as in a plain scan.
+    const bool first_nearer = !(d1 < d0);
+    const Entry farther{n.first + (first_nearer ? 1 : 0), first_nearer ? d1 : d0};
+    const Entry nearer{n.first + (first_nearer ? 0 : 1), first_nearer ? d0 : d1};
+    if (!(farther.d2 > limit2)) stack[top++] = farther;
+    if (!(nearer.d2 > limit2)) stack[top++] = nearer;
+  }
+  triangle_tests += tests;
 }
 
 namespace {

@@ -86,8 +86,10 @@ inline SurfacePoint pick_tie_winner(const std::vector<ClosestCandidate>& candida
 }  // namespace detail
 
 /// Closest-point queries against one surface: nanoflann kd-trees over the
-/// triangles, exact point-triangle distance on the candidates. Correct also
-/// where the nearest vertex does not belong to the nearest triangle.
+/// triangles' bounding spheres (a bounding-box tree for the queries far from
+/// a flat surface, which the spheres prune badly), exact point-triangle
+/// distance on the candidates. Correct also where the nearest vertex does not
+/// belong to the nearest triangle.
 ///
 /// Tie rule (SPEC): among the triangles whose distance is within 1e-12
 /// (relative) of the minimum, the one with the lowest face index wins.

@@ -362,6 +362,28 @@ TEST_CASE("thousands of point triangles stacked at one point: exact, and a query
   CHECK(at.distance == 0.0);
 }
 
+TEST_CASE("queries far above a flat surface: exact, and the work per query stays bounded") {
+  // A mesh flattened onto a plane and compared from afar: seen from a query
+  // 4 sizes above, the bounding spheres of a whole disc of triangles reach
+  // within the best distance, and the sphere search tested thousands per
+  // query (4,608 for bimba flattened). Such a query goes to the box tree,
+  // whose boxes of a flat surface have no thickness: the same answers, a few
+  // tests more than the sphere search's budget of 512.
+  const msdm::Surface plane = surface_of(msdm::test::make_plane(1.0, 60));  // 7,200 triangles on z = 0
+  std::vector<Vec3> queries = random_points(200, Vec3(-0.6, -0.6, 3.5), Vec3(0.6, 0.6, 4.5), 11);
+  for (int k = 0; k < 20; ++k) queries.push_back(plane.points[std::size_t(k * 97) % plane.points.size()] + Vec3(0, 0, 4));
+  compare_with_brute_force(plane.points, plane.triangles, queries);  // ties above vertices and edges included
+  const ClosestPointIndex index(plane.points, plane.triangles);
+  std::uint64_t most = 0;
+  for (const Vec3& q : queries) {
+    const std::uint64_t before = msdm::detail::closest_point_tests();
+    index.closest(q);
+    most = std::max(most, msdm::detail::closest_point_tests() - before);
+  }
+  CHECK(most < 700);
+  MESSAGE("most exact tests for one query 4 sizes above the plane: ", most);
+}
+
 TEST_CASE("thousands of segment triangles stacked along a few segments: exact, and a query there tests a few") {
   // What a mesh quantized to 2 bits is made of: faces collapsed onto the
   // segments between a few lattice positions, thousands on each, with their
