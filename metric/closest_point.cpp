@@ -18,8 +18,8 @@
 // query that needs more than kSphereSearchBudget exact tests (sound meshes
 // need at most a few hundred) starts again in a bounding-box tree over the
 // same triangles (BoxTree, built on the first such query), whose boxes a
-// flat surface makes thin: bimba flattened onto a plane and seen from 4 of
-// its sizes away, 4,608 tests per query became 537.
+// flat surface makes thin: bimba flattened onto a plane about 4 units from
+// it (bimba is about 1 across), 4,608 tests per query became 537.
 //
 // Tie rule (SPEC): the winner is the lowest face index among the triangles
 // whose distance is <= dmin + tol(dmin), with
@@ -423,8 +423,8 @@ class BoundedSearch {
 // Exact tests the sphere search may make for one query before it hands the
 // query to the box tree. The most measured on sound meshes: 235 (a vertex of
 // the 438k dragon against its noisy copy; 118 at 112k, at most 36 on the
-// mepp2 pairs); a query 4 mesh sizes above bimba flattened onto a plane made
-// 4,608.
+// mepp2 pairs); a vertex of bimba against bimba flattened onto a plane about
+// 4 units away made 4,608.
 constexpr std::uint64_t kSphereSearchBudget = 512;
 
 SurfacePoint ClosestPointIndex::Impl::closest(const Vec3& q, std::vector<Candidate>& candidates) const {
