@@ -283,8 +283,14 @@ BoxTree::BoxTree(const std::vector<Vec3>& points, std::vector<Member> list) : me
     if (ext[1] > ext[axis]) axis = 1;
     if (ext[2] > ext[axis]) axis = 2;
     const int mid = r.begin + (r.end - r.begin) / 2;
+    // (NaN centroids, of triangles with non-finite corners, sort last: a
+    // strict weak order whatever the coordinates.)
+    auto key = [&](int i) {
+      const double c = centroid[std::size_t(i)][axis];
+      return std::isnan(c) ? std::numeric_limits<double>::infinity() : c;
+    };
     std::nth_element(order.begin() + r.begin, order.begin() + mid, order.begin() + r.end, [&](int x, int y) {
-      const double cx = centroid[std::size_t(x)][axis], cy = centroid[std::size_t(y)][axis];
+      const double cx = key(x), cy = key(y);
       return cx < cy || (cx == cy && x < y);
     });
     const int child = int(nodes.size());
