@@ -698,7 +698,7 @@ SurfacePoint ClosestPointIndex::closest(const Vec3& query) const {
 }
 
 std::vector<SurfacePoint> closest_points(const ClosestPointIndex& index, const std::vector<Vec3>& queries,
-                                         int threads) {
+                                         int threads, const std::vector<int>* given_order) {
   std::vector<SurfacePoint> out(queries.size());
   const int n_threads = resolve_threads(threads);
   const std::int64_t n = std::int64_t(queries.size());
@@ -706,7 +706,8 @@ std::vector<SurfacePoint> closest_points(const ClosestPointIndex& index, const s
   // queries then touch the same tree nodes and triangles, which keeps them in
   // cache (about 3x faster on queries given in random order). Each query is
   // independent, so neither this order nor the schedule changes any result.
-  const std::vector<int> order = morton_order(int(n), [&queries](int i) -> const Vec3& { return queries[i]; });
+  const std::vector<int> order =
+      locality_order(int(n), given_order, [&queries](int i) -> const Vec3& { return queries[i]; });
 #pragma omp parallel for num_threads(n_threads) schedule(dynamic, 256)
   for (std::int64_t i = 0; i < n; ++i) {
     const int k = order[i];

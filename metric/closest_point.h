@@ -116,8 +116,10 @@ class ClosestPointIndex {
 };
 
 /// closest() for every query, in parallel (threads <= 0: all cores); the result
-/// does not depend on the thread count.
+/// does not depend on the thread count. The queries are taken in `order` (the
+/// queries' Surface's locality, say) or, when it is null or of another size,
+/// in a Morton order made of them; no result depends on it.
 std::vector<SurfacePoint> closest_points(const ClosestPointIndex& index, const std::vector<Vec3>& queries,
-                                         int threads = 0);
+                                         int threads = 0, const std::vector<int>* order = nullptr);
 
 }  // namespace msdm

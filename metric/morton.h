@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <limits>
+#include <utility>
 #include <vector>
 
 namespace msdm {
@@ -67,6 +68,17 @@ std::vector<int> morton_order(int n, PointFn&& point) {
     order.swap(next);
   }
   return order;
+}
+
+/// *given when it has n entries (a Surface's locality, which from_mesh makes
+/// the Morton order of its points; like Surface::vertex_in_locality_order,
+/// it must then be a permutation of 0..n-1), else morton_order(n, point): the
+/// order in which a loop over the n points takes them. Copying a given order
+/// costs a tenth of a millisecond at 112k points, making one 3 ms.
+template <class PointFn>
+std::vector<int> locality_order(int n, const std::vector<int>* given, PointFn&& point) {
+  if (given && given->size() == std::size_t(n)) return *given;
+  return morton_order(n, std::forward<PointFn>(point));
 }
 
 }  // namespace msdm

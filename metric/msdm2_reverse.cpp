@@ -81,7 +81,7 @@ Msdm2ReverseTracker::Msdm2ReverseTracker(const Surface& reference, const Surface
     m.h.push_back(msdm2_scale(s + 1) * m.maxdim);
     m.rw.push_back(5.0 * m.h.back());
   }
-  m.proj = std::make_unique<ProjectionTracker>(reference.points, degraded, alive, m.threads);
+  m.proj = std::make_unique<ProjectionTracker>(reference.points, degraded, alive, m.threads, &reference.locality);
   const int nr = int(reference.vertex_count());
   m.is_moved.assign(nr, 0);
   m.windows.reset(reference, m.rw, true);

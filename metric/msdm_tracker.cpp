@@ -93,7 +93,7 @@ MsdmTracker::MsdmTracker(const Surface& reference, const Surface& degraded, cons
   m.scratch.resize(m.threads);
   m.curvature_scratch.resize(m.threads);
   m.kx = curvature_field(reference, m.rc, m.maxdim, m.threads);
-  m.proj = std::make_unique<ProjectionTracker>(reference.points, degraded, alive, m.threads);
+  m.proj = std::make_unique<ProjectionTracker>(reference.points, degraded, alive, m.threads, &reference.locality);
   full_evaluation();
 }
 

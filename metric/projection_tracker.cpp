@@ -30,8 +30,8 @@ bool same_tolerance(const ClosestPointTolerance& a, const ClosestPointTolerance&
 }  // namespace
 
 ProjectionTracker::ProjectionTracker(const std::vector<Vec3>& queries, const Surface& target,
-                                     const std::vector<char>& alive, int threads)
-    : queries_(queries), target_(target), alive_(alive), threads_(std::max(1, threads)) {
+                                     const std::vector<char>& alive, int threads, const std::vector<int>* order)
+    : queries_(queries), order_(order), target_(target), alive_(alive), threads_(std::max(1, threads)) {
   project_all();
 }
 
@@ -50,7 +50,7 @@ void ProjectionTracker::project_all() {
   const DynamicClosestPoint& index = *index_;
   // The queries in Morton order of their positions: neighbouring queries
   // share the search's tree nodes and triangles in the caches.
-  const std::vector<int> order = morton_order(nq, [this](int q) -> const Vec3& { return queries_[q]; });
+  const std::vector<int> order = locality_order(nq, order_, [this](int q) -> const Vec3& { return queries_[q]; });
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 1024)
   for (int i = 0; i < nq; ++i) {
     const int q = order[i];

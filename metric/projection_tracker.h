@@ -22,9 +22,12 @@ class ProjectionTracker {
   /// closest_point_tolerance() of those triangles, as a ClosestPointIndex
   /// over them gives (same face by SPEC's tie rule, same point). The three
   /// arguments are kept by reference: the caller edits `target` and `alive`
-  /// and then calls update(). Throws Error as ClosestPointIndex.
+  /// and then calls update(). `order`, when given (kept by reference too), is
+  /// the order in which to search the queries (the queries' Surface's
+  /// locality; a Morton order of them is made when it is null or of another
+  /// size); no result depends on it. Throws Error as ClosestPointIndex.
   ProjectionTracker(const std::vector<Vec3>& queries, const Surface& target, const std::vector<char>& alive,
-                    int threads);
+                    int threads, const std::vector<int>* order = nullptr);
   ~ProjectionTracker();
 
   /// After the triangles `faces` of the target changed (their vertices moved,
@@ -58,6 +61,7 @@ class ProjectionTracker {
   void unlink(int q);
 
   const std::vector<Vec3>& queries_;
+  const std::vector<int>* order_;  ///< the caller's order of the queries, or null
   const Surface& target_;
   const std::vector<char>& alive_;
   int threads_ = 1;

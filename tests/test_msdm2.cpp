@@ -200,6 +200,9 @@ TEST_CASE("the locality order is an order of work only: any order gives the same
   CHECK(a.locality != sorted);  // and not the index order (the test would prove nothing)
   const Msdm2Result base = msdm2(a, b, true);
   const MsdmResult base_msdm = msdm::msdm(a, b);
+  MsdmOptions projected;
+  projected.project = true;
+  const MsdmResult base_projected = msdm::msdm(a, b, projected);
   const std::vector<double> base_k = curvature_field(a, 0.004 * a.maxdim(), a.maxdim(), 2);
   for (int variant = 0; variant < 3; ++variant) {
     CAPTURE(variant);
@@ -217,6 +220,9 @@ TEST_CASE("the locality order is an order of work only: any order gives the same
     const MsdmResult m = msdm::msdm(x, y);
     CHECK(m.value == base_msdm.value);
     CHECK(m.local == base_msdm.local);
+    const MsdmResult mp = msdm::msdm(x, y, projected);  // closest_points in the locality order
+    CHECK(mp.value == base_projected.value);
+    CHECK(mp.local == base_projected.local);
     CHECK(curvature_field(x, 0.004 * x.maxdim(), x.maxdim(), 2) == base_k);
   }
 }
