@@ -188,6 +188,28 @@ struct RadiusClass {
 // detail::pick_tie_winner, shared with DynamicClosestPoint.
 using Candidate = detail::ClosestCandidate;
 
+// How far a triangle (extra = its own bounding radius, or 0 for a box that
+// holds it) may be bounded away and still matter: best + tol(best), with
+// margins for the rounding of centres, radii, distances and bounds: relative
+// to the radius, and absolute (slack) for coordinates far from the origin.
+inline double search_reach(double best, double extra, double absolute_tolerance, double slack) {
+  return (best + tie_tolerance(best, absolute_tolerance) + extra) * (1.0 + 1e-9) + slack;
+}
+
+// The exact test of one triangle: lowers best, and keeps the triangle as a
+// candidate if it may end within the tolerance of the final minimum (best
+// only decreases, so best + tol(best) bounds that limit from above). True
+// when best went down.
+inline bool test_triangle(const Vec3& q, const std::vector<Vec3>& pts, const Member& m, double absolute_tolerance,
+                          double& best, std::vector<Candidate>& candidates) {
+  const Vec3 p = closest_on_triangle(q, pts[m.v[0]], pts[m.v[1]], pts[m.v[2]]);
+  const double d = (q - p).norm();
+  const bool lower = d < best;
+  if (lower) best = d;
+  if (d <= best + tie_tolerance(best, absolute_tolerance)) candidates.push_back({d, m.face, p});
+  return lower;
+}
+
 // Smallest enclosing ball of a triangle: the midpoint of the longest edge for
 // a right, obtuse or degenerate triangle, the circumcentre otherwise. The
 // radius is re-measured from the centre, so rounding in the centre cannot make
@@ -371,23 +393,14 @@ class BoundedSearch {
     // nanoflann bounds the class with its largest radius; the triangle's own
     // sphere often excludes it without the exact test.
     const Member& m = cls_.members[i];
-    const double reach = (*best_ + tie_tolerance(*best_, absolute_tolerance_) + m.radius) * (1.0 + 1e-9) + slack_;
+    const double reach = search_reach(*best_, m.radius, absolute_tolerance_, slack_);
     if (centre_dist2 > reach * reach) return true;
     if (tests_ == budget_) {  // too many for this search: stop it (closest() takes the box tree)
       over_ = true;
       return false;
     }
-    const std::vector<Vec3>& pts = *cls_.points;
     ++tests_;
-    const Vec3 p = closest_on_triangle(q_, pts[m.v[0]], pts[m.v[1]], pts[m.v[2]]);
-    const double d = (q_ - p).norm();
-    if (d < *best_) {
-      *best_ = d;
-      update_radius();
-    }
-    // Keep every triangle that may end within the tolerance of the final
-    // minimum: best only decreases, so best + tol(best) bounds it from above.
-    if (d <= *best_ + tie_tolerance(*best_, absolute_tolerance_)) candidates_->push_back({d, m.face, p});
+    if (test_triangle(q_, *cls_.points, m, absolute_tolerance_, *best_, *candidates_)) update_radius();
     return true;
   }
   double worstDist() const { return radius2_; }
@@ -408,7 +421,7 @@ class BoundedSearch {
     // radius, and absolute (slack) for the rounding of coordinates far from
     // the origin; the floor keeps a zero radius inclusive (nanoflann tests
     // dist < radius).
-    const double r = (best + tie_tolerance(best, absolute_tolerance_) + cls_.max_radius) * (1.0 + 1e-9) + slack_;
+    const double r = search_reach(best, cls_.max_radius, absolute_tolerance_, slack_);
     radius2_ = std::max(r * r, std::numeric_limits<double>::min());
   }
 
@@ -469,7 +482,7 @@ void ClosestPointIndex::Impl::closest_by_boxes(const Vec3& q, std::vector<Candid
   const double query[3] = {q.x(), q.y(), q.z()};
   auto reach2 = [&] {
     if (!(best < std::numeric_limits<double>::infinity())) return std::numeric_limits<double>::infinity();
-    const double r = (best + tie_tolerance(best, absolute_tolerance)) * (1.0 + 1e-9) + slack;
+    const double r = search_reach(best, 0.0, absolute_tolerance, slack);
     return std::max(r * r, std::numeric_limits<double>::min());
   };
   struct Entry {
@@ -487,15 +500,8 @@ void ClosestPointIndex::Impl::closest_by_boxes(const Vec3& q, std::vector<Candid
     const BoxNode& n = t.nodes[std::size_t(e.node)];
     if (n.count > 0) {
       for (int i = n.first, end = n.first + n.count; i < end; ++i) {
-        const Member& m = t.members[std::size_t(i)];
         ++tests;
-        const Vec3 p = closest_on_triangle(q, points[m.v[0]], points[m.v[1]], points[m.v[2]]);
-        const double d = (q - p).norm();
-        if (d < best) {
-          best = d;
-          limit2 = reach2();
-        }
-        if (d <= best + tie_tolerance(best, absolute_tolerance)) candidates.push_back({d, m.face, p});
+        if (test_triangle(q, points, t.members[std::size_t(i)], absolute_tolerance, best, candidates)) limit2 = reach2();
       }
       continue;
     }
