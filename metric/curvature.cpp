@@ -123,6 +123,7 @@ PrincipalCurvatures vertex_curvature(const Surface& s, int o, double r, FloodScr
 }
 
 std::vector<PrincipalCurvatures> principal_curvatures(const Surface& s, double r, int threads) {
+  check_locality(s, "curvature: the mesh");
   const int n = int(s.vertex_count());
   std::vector<PrincipalCurvatures> out(n);
 #pragma omp parallel num_threads(resolve_threads(threads))
@@ -150,6 +151,7 @@ void curvature_fields(const Surface& s, const std::vector<double>& radii, double
   for (int j = 1; j < count; ++j)
     if (!(radii[j] > radii[j - 1])) throw Error("curvature_fields: the radii must increase");
   if (count == 0) return;
+  check_locality(s, "curvature: the mesh");
   const int n = int(s.vertex_count());
 #pragma omp parallel num_threads(resolve_threads(threads))
   {

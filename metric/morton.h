@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -70,14 +71,31 @@ std::vector<int> morton_order(int n, PointFn&& point) {
   return order;
 }
 
+/// True when `order` holds each of 0..n-1 exactly once.
+inline bool is_permutation_of(const std::vector<int>& order, int n) {
+  if (order.size() != std::size_t(n)) return false;
+  std::vector<char> seen(std::size_t(n), 0);
+  for (int i : order) {
+    if (i < 0 || i >= n || seen[std::size_t(i)]) return false;
+    seen[std::size_t(i)] = 1;
+  }
+  return true;
+}
+
 /// *given when it has n entries (a Surface's locality, which from_mesh makes
 /// the Morton order of its points; like Surface::vertex_in_locality_order,
 /// it must then be a permutation of 0..n-1), else morton_order(n, point): the
 /// order in which a loop over the n points takes them. Copying a given order
-/// costs a tenth of a millisecond at 112k points, making one 3 ms.
+/// costs a tenth of a millisecond at 112k points, making one 3 ms. Throws
+/// msdm::Error when *given has n entries but is not a permutation (each
+/// point would not be taken exactly once).
 template <class PointFn>
 std::vector<int> locality_order(int n, const std::vector<int>* given, PointFn&& point) {
-  if (given && given->size() == std::size_t(n)) return *given;
+  if (given && given->size() == std::size_t(n)) {
+    if (!is_permutation_of(*given, n))
+      throw Error("the given order of " + std::to_string(n) + " points is not a permutation of them");
+    return *given;
+  }
   return morton_order(n, std::forward<PointFn>(point));
 }
 

@@ -687,7 +687,7 @@ MsdmResult msdm(const Surface& x, const Surface& y, const MsdmOptions& opt) {
   const double maxdim = x.maxdim();  // the reference's; same absolute radii on both meshes
   if (!(maxdim > 0.0) || !std::isfinite(maxdim))
     throw Error("MSDM: the reference's bounding box has no extent (all its vertices coincide)");
-  refuse_without_surface("MSDM", x, y);
+  check_metric_input("MSDM", x, y);
   const double rc = opt.curvature_radius * maxdim;
   const double rw = opt.window_radius * maxdim;
   const double sigma = opt.gaussian ? opt.gaussian_sigma * maxdim : 0.0;

@@ -70,7 +70,7 @@ Msdm2ReverseTracker::Msdm2ReverseTracker(const Surface& reference, const Surface
     : impl_(std::make_unique<Impl>(reference, degraded, alive, options)) {
   Impl& m = *impl_;
   if (options.scales < 1 || options.scales > 64) throw Error("MSDM2 takes 1 to 64 scales");
-  refuse_without_surface("MSDM2", reference, degraded);
+  check_metric_input("MSDM2", reference, degraded);
   m.scales = options.scales;
   m.threads = resolve_threads(options.threads);
   m.curvature_scratch.resize(m.threads);

@@ -86,7 +86,7 @@ MsdmTracker::MsdmTracker(const Surface& reference, const Surface& degraded, cons
   m.maxdim = reference.maxdim();  // the reference's (SPEC MSDM)
   if (!(m.maxdim > 0.0) || !std::isfinite(m.maxdim))
     throw Error("MSDM: the reference's bounding box has no extent (all its vertices coincide)");
-  refuse_without_surface("MSDM", reference, degraded);
+  check_metric_input("MSDM", reference, degraded);
   m.rc = options.curvature_radius * m.maxdim;
   m.rw = options.window_radius * m.maxdim;
   m.sigma = options.gaussian ? options.gaussian_sigma * m.maxdim : 0.0;

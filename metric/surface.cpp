@@ -44,13 +44,20 @@ bool has_area(const Surface& s) {
   return false;
 }
 
-void refuse_without_surface(const char* metric, const Surface& reference, const Surface& test) {
+void check_metric_input(const char* metric, const Surface& reference, const Surface& test) {
   for (const Surface* s : {&reference, &test}) {
     const std::string which = std::string(metric) + ": the " + (s == &reference ? "reference" : "test") + " mesh has ";
     if (s->face_count() == 0) throw Error(which + "no face");
     if (!has_area(*s))
       throw Error(which + "no surface: all " + std::to_string(s->face_count()) + " triangles have zero area");
+    check_locality(*s, std::string(metric) + ": the " + (s == &reference ? "reference" : "test") + " mesh");
   }
+}
+
+void check_locality(const Surface& s, const std::string& what) {
+  if (!s.locality.empty() && !is_permutation_of(s.locality, int(s.vertex_count())))
+    throw Error(what + " has a locality order of " + std::to_string(s.locality.size()) +
+                " entries that is not a permutation of its " + std::to_string(s.vertex_count()) + " vertices");
 }
 
 bool has_area(const Mesh& mesh) {

@@ -149,8 +149,14 @@ Vec3 triangle_normal(const Vec3& a, const Vec3& b, const Vec3& c);
 bool has_area(const Surface& s);
 bool has_area(const Mesh& mesh);
 
+/// Throws msdm::Error starting with `what` when s.locality is neither empty
+/// nor a permutation of s's vertices (a loop in that order would take some
+/// vertex twice, from two threads, and another never).
+void check_locality(const Surface& s, const std::string& what);
+
 /// Throws msdm::Error naming `metric` and the mesh when the reference or the
-/// test mesh has no face, or no face of non-zero area (has_area false).
-void refuse_without_surface(const char* metric, const Surface& reference, const Surface& test);
+/// test mesh has no face, or no face of non-zero area (has_area false), or a
+/// locality check_locality refuses.
+void check_metric_input(const char* metric, const Surface& reference, const Surface& test);
 
 }  // namespace msdm

@@ -1,6 +1,7 @@
 // MSDM2 (SPEC "MSDM2 (2011)"): conformance with the reference implementation
 // and properties that any correct implementation has.
 #include "metric/baselines.h"
+#include "metric/closest_point.h"
 #include "metric/curvature.h"
 #include "metric/mesh_io.h"
 #include "metric/msdm.h"
@@ -225,6 +226,40 @@ TEST_CASE("the locality order is an order of work only: any order gives the same
     CHECK(mp.local == base_projected.local);
     CHECK(curvature_field(x, 0.004 * x.maxdim(), x.maxdim(), 2) == base_k);
   }
+}
+
+TEST_CASE("a locality order that is not a permutation is refused, not trusted") {
+  // With an entry repeated, the per-vertex loops would take one vertex twice
+  // (from two threads) and another never: every entry point refuses it.
+  const Surface a = noisy_sphere(0.002, 11, 3);
+  const Surface b = noisy_sphere(0.01, 12, 3);
+  MsdmOptions projected;
+  projected.project = true;
+  for (int variant = 0; variant < 3; ++variant) {
+    CAPTURE(variant);
+    Surface x = a;
+    if (variant == 0) x.locality[5] = x.locality[6];   // one vertex twice, one never
+    if (variant == 1) x.locality.pop_back();           // neither empty nor of the vertex count
+    if (variant == 2) x.locality[0] = int(x.vertex_count());  // out of range
+    for (bool x_is_reference : {true, false}) {
+      const Surface& r = x_is_reference ? x : b;
+      const Surface& t = x_is_reference ? b : x;
+      CHECK_THROWS_WITH_AS(msdm2(r, t, false), doctest::Contains("not a permutation"), msdm::Error);
+      CHECK_THROWS_WITH_AS(msdm2(r, t, true), doctest::Contains("not a permutation"), msdm::Error);
+    }
+    CHECK_THROWS_WITH_AS(msdm::msdm(x, a), doctest::Contains("reference mesh has a locality order"), msdm::Error);
+    CHECK_THROWS_WITH_AS(msdm::msdm(a, x, projected), doctest::Contains("test mesh has a locality order"),
+                         msdm::Error);
+    CHECK_THROWS_WITH_AS(curvature_field(x, 0.004 * x.maxdim(), x.maxdim(), 2), doctest::Contains("not a permutation"),
+                         msdm::Error);
+  }
+  // closest_points with an order of the queries' count that repeats one.
+  std::vector<int> order = a.locality;
+  order[1] = order[0];
+  CHECK_THROWS_WITH_AS(closest_points(ClosestPointIndex(b), a.points, 2, &order), doctest::Contains("not a permutation"),
+                       msdm::Error);
+  order.pop_back();  // another size: ignored (a Morton order of the queries is made), as documented
+  CHECK(closest_points(ClosestPointIndex(b), a.points, 2, &order).size() == a.vertex_count());
 }
 
 TEST_CASE("the global value is the cubic mean of the local values; local values average the scales") {
