@@ -13,13 +13,19 @@
 // traversal). The bound is conservative, so the result is exact: the same
 // triangle and the same distance as a brute-force loop over all triangles.
 //
-// A query far from a flat stretch of surface defeats the spheres: every
-// sphere of a whole disc of triangles reaches within the best distance. A
-// query that needs more than kSphereSearchBudget exact tests (sound meshes
-// need at most a few hundred) starts again in a bounding-box tree over the
-// same triangles (BoxTree, built on the first such query), whose boxes a
-// flat surface makes thin: bimba flattened onto a plane about 4 units from
-// it (bimba is about 1 across), 4,608 tests per query became 537.
+// Two kinds of surface defeat the spheres. A query far from a flat stretch
+// of surface finds every sphere of a whole disc of triangles within the best
+// distance; and the long spikes a mesh gets when many of its vertices are
+// moved onto one point (a writer that left them at the origin) have mostly
+// empty spheres that overlap everywhere. A query that needs more than
+// kSphereSearchBudget exact tests (sound meshes need at most a few hundred)
+// starts again in the fallback trees over the same triangles (Fallback,
+// built on the first such query; every later query goes there directly):
+// boxes, which a flat surface makes thin (bimba flattened onto a plane about
+// 4 units from it, bimba being about 1 across: 4,608 tests per query became
+// 537), and, for the triangles with a corner at a position shared by hundreds
+// of them, cones from that corner (the cow with 30 % of its vertices moved
+// onto one point: 932 tests per query from the cow's surface became 39).
 //
 // Tie rule (SPEC): the winner is the lowest face index among the triangles
 // whose distance is <= dmin + tol(dmin), with
@@ -40,12 +46,14 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <mutex>
 #include <numeric>
 #include <string>
+#include <unordered_map>
 #include <unordered_set>
 
 namespace msdm {
@@ -233,124 +241,306 @@ void bounding_sphere(const Triangle& t, Vec3* centre, double* radius) {
   *radius = std::max({(t.a - o).norm(), (t.b - o).norm(), (t.c - o).norm()});
 }
 
-// A bounding-box tree over the same triangles, for the queries the sphere
-// search handles badly: a query far from a flat stretch of surface (a mesh
-// flattened onto a plane, compared with the original from afar) finds the
-// centres of a whole disc of triangles within best + R of it, where the
-// triangles' own boxes would exclude nearly all. Built on the first such
-// query; searched depth first, the nearer child first, a node skipped when
-// its box is farther than best + tol(best) (the same margins as the sphere
-// search: relative 1e-9 and the slack). A box holds its triangles, so a
-// skipped triangle is beyond the final minimum's tie limit: exact, the same
-// candidates within that limit and so the same answer as the sphere search.
-struct BoxNode {
-  double lo[3], hi[3];
-  int first, count;  // a leaf: members [first, first + count); count 0: children first, first + 1
+// The fallback search, for the queries the sphere search handles badly (see
+// Fallback below): trees over the same triangles whose nodes bound their
+// triangles by a volume, built on the first such query, searched depth first,
+// the nearer child first, a node skipped when its volume is farther than
+// best + tol(best) (the same margins as the sphere search: relative 1e-9 and
+// the slack). A volume holds its triangles, so a skipped triangle is beyond
+// the final minimum's tie limit: exact, the same candidates within that limit
+// and so the same answer as the sphere search.
+//
+// Two volumes. A box (BoxVolume): a query far from a flat stretch of surface
+// (a mesh flattened onto a plane, compared with the original from afar) finds
+// the centres of a whole disc of triangles within best + R of it, where the
+// triangles' own boxes, thin, exclude nearly all. A cone from a shared corner
+// (ConeVolume, see Fan).
+struct BoxVolume {
+  Vec3 lo, hi;
+  static BoxVolume merge(const BoxVolume& a, const BoxVolume& b) { return {a.lo.cwiseMin(b.lo), a.hi.cwiseMax(b.hi)}; }
+  Vec3 key() const { return 0.5 * (lo + hi); }
+  /// Distance from q to the box (0 inside).
+  double bound(const Vec3& q) const {
+    double s = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const double d = std::max({lo[k] - q[k], q[k] - hi[k], 0.0});
+      s += d * d;
+    }
+    return std::sqrt(s);
+  }
 };
 
-struct BoxTree {
+// Angle between a and b, accurate at every angle (atan2 of |a x b| and a . b).
+inline double angle_between(const Vec3& a, const Vec3& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
+
+constexpr double kPi = 3.141592653589793238462643383279502884;
+
+// Points apex + t w, t in [0, extent], w within `alpha` of the unit vector
+// `axis` (alpha up to pi: every direction). A triangle with a corner at the
+// apex lies in the cone of its two edges from there, of half their angle
+// around their bisector, out to the farther of its other two corners.
+struct ConeVolume {
+  Vec3 apex;
+  Vec3 axis;
+  double alpha;
+  double extent;
+  double cos_alpha, sin_alpha;  // of alpha (set_alpha)
+  BoxVolume box;                // and the points' box: whichever bounds a query better
+  // A cone holding both (not the smallest: about the bisector of the axes).
+  // The angles get 1e-12 more each time, far above their rounding.
+  static ConeVolume merge(const ConeVolume& a, const ConeVolume& b) {
+    ConeVolume out{a.apex, a.axis, kPi, std::max(a.extent, b.extent), 0.0, 0.0, BoxVolume::merge(a.box, b.box)};
+    double alpha = kPi;
+    const Vec3 sum = a.axis + b.axis;
+    const double n = sum.norm();
+    if (n > 1e-6) {
+      out.axis = sum / n;
+      alpha = std::min(kPi, std::max(angle_between(out.axis, a.axis) + a.alpha,
+                                     angle_between(out.axis, b.axis) + b.alpha) + 1e-12);
+    }
+    out.set_alpha(alpha);
+    return out;
+  }
+  Vec3 key() const { return axis; }
+  /// A lower bound of the distance from q to the cone's points: at angle
+  /// theta from the axis, a point is rho sin(theta - alpha) from the cone's
+  /// surface (rho = |q - apex|; the apex itself past 90 degrees), at least
+  /// rho - extent from every point of it, and at least its distance to the box.
+  /// With theta - alpha's sine and cosine from v . axis = rho cos theta and
+  /// |v x axis| = rho sin theta (no angle computed).
+  double bound(const Vec3& q) const {
+    const Vec3 v = q - apex;
+    const double rho = v.norm();
+    const double along = v.dot(axis), across = v.cross(axis).norm();
+    const double sine = across * cos_alpha - along * sin_alpha;   // rho sin(theta - alpha)
+    const double cosine = along * cos_alpha + across * sin_alpha;  // rho cos(theta - alpha)
+    const double side = sine <= 0.0 ? 0.0 : cosine <= 0.0 ? rho : sine;
+    return std::max({side, rho - extent, box.bound(q)});
+  }
+  void set_alpha(double a) {
+    alpha = a;
+    cos_alpha = std::cos(a);
+    sin_alpha = std::sin(a);
+  }
+  // The cone of triangle corners (apex, b, c) (b or c may be the apex).
+  static ConeVolume of_triangle(const Vec3& apex, const Vec3& b, const Vec3& c) {
+    const Vec3 eb = b - apex, ec = c - apex;
+    const double lb = eb.norm(), lc = ec.norm();
+    ConeVolume out{apex, Vec3(1, 0, 0), kPi, std::max(lb, lc), 0.0, 0.0,
+                   BoxVolume{apex.cwiseMin(b).cwiseMin(c), apex.cwiseMax(b).cwiseMax(c)}};
+    double alpha = kPi;
+    if (lb > 0.0 && lc > 0.0) {
+      const Vec3 ub = eb / lb, uc = ec / lc;
+      const Vec3 sum = ub + uc;
+      const double n = sum.norm();
+      if (n > 1e-6) {
+        out.axis = sum / n;
+        alpha = std::min(kPi, 0.5 * angle_between(ub, uc) + 1e-12);
+      }
+    } else if (lb > 0.0 || lc > 0.0) {  // a segment from the apex
+      out.axis = lb > 0.0 ? Vec3(eb / lb) : Vec3(ec / lc);
+      alpha = 1e-12;
+    }  // else a point at the apex: every direction, extent 0 (the bound is rho)
+    out.set_alpha(alpha);
+    return out;
+  }
+};
+
+template <class Volume>
+struct VolumeTree {
+  struct Node {
+    Volume volume;
+    int first, count;  // a leaf: members [first, first + count); count 0: children first, first + 1
+  };
   static constexpr int kLeafSize = 4;
   static constexpr int kMaxDepth = 96;  // median splits: about log2(triangles / kLeafSize) levels
   std::vector<Member> members;          // in leaf order
-  std::vector<BoxNode> nodes;           // nodes[0] the root
+  std::vector<Node> nodes;              // nodes[0] the root
 
-  BoxTree(const std::vector<Vec3>& points, std::vector<Member> list);
-
-  static double box_distance2(const BoxNode& n, const double q[3]) {
-    double s = 0.0;
-    for (int k = 0; k < 3; ++k) {
-      const double d = std::max({n.lo[k] - q[k], q[k] - n.hi[k], 0.0});
-      s += d * d;
+  // Each node's members split at the median of their volumes' keys along the
+  // widest axis of the keys' box, down to kLeafSize members; the volumes
+  // bottom up (children come after their parent).
+  VolumeTree(std::vector<Member> list, const std::vector<Volume>& volumes) {
+    const int n = int(list.size());
+    std::vector<int> order(static_cast<std::size_t>(n));
+    std::iota(order.begin(), order.end(), 0);
+    struct Range {
+      int node, begin, end, depth;
+    };
+    std::vector<Range> work;
+    if (n > 0) {
+      nodes.push_back(Node{volumes[0], 0, 0});
+      work.push_back({0, 0, n, 0});
     }
-    return s;
+    while (!work.empty()) {
+      const Range r = work.back();
+      work.pop_back();
+      if (r.depth > kMaxDepth) throw Error("closest-point index: a search tree is deeper than its search stack");
+      if (r.end - r.begin <= kLeafSize) {
+        nodes[std::size_t(r.node)].first = r.begin;
+        nodes[std::size_t(r.node)].count = r.end - r.begin;
+        continue;
+      }
+      Vec3 clo = Vec3::Constant(std::numeric_limits<double>::infinity()), chi = -clo;
+      for (int i = r.begin; i < r.end; ++i) {
+        const Vec3 k = volumes[std::size_t(order[std::size_t(i)])].key();
+        clo = clo.cwiseMin(k);
+        chi = chi.cwiseMax(k);
+      }
+      const Vec3 ext = chi - clo;
+      int axis = 0;
+      if (ext[1] > ext[axis]) axis = 1;
+      if (ext[2] > ext[axis]) axis = 2;
+      const int mid = r.begin + (r.end - r.begin) / 2;
+      // (NaN keys, of triangles with non-finite corners, sort last: a strict
+      // weak order whatever the coordinates.)
+      auto key = [&](int i) {
+        const double c = volumes[std::size_t(i)].key()[axis];
+        return std::isnan(c) ? std::numeric_limits<double>::infinity() : c;
+      };
+      std::nth_element(order.begin() + r.begin, order.begin() + mid, order.begin() + r.end, [&](int x, int y) {
+        const double cx = key(x), cy = key(y);
+        return cx < cy || (cx == cy && x < y);
+      });
+      const int child = int(nodes.size());
+      nodes[std::size_t(r.node)].first = child;
+      nodes[std::size_t(r.node)].count = 0;
+      nodes.push_back(Node{volumes[0], 0, 0});
+      nodes.push_back(Node{volumes[0], 0, 0});
+      work.push_back({child, r.begin, mid, r.depth + 1});
+      work.push_back({child + 1, mid, r.end, r.depth + 1});
+    }
+    for (std::size_t k = nodes.size(); k-- > 0;) {
+      Node& node = nodes[k];
+      if (node.count > 0) {
+        node.volume = volumes[std::size_t(order[std::size_t(node.first)])];
+        for (int i = node.first + 1; i < node.first + node.count; ++i)
+          node.volume = Volume::merge(node.volume, volumes[std::size_t(order[std::size_t(i)])]);
+      } else {
+        node.volume = Volume::merge(nodes[std::size_t(node.first)].volume, nodes[std::size_t(node.first) + 1].volume);
+      }
+    }
+    members.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) members[std::size_t(i)] = list[std::size_t(order[std::size_t(i)])];
+  }
+
+  // The search: every member within reach of q tested (test_triangle), the
+  // reach shrinking with best. Returns the number of tests.
+  std::uint64_t search(const Vec3& q, const std::vector<Vec3>& points, double absolute_tolerance, double slack,
+                       double& best, std::vector<Candidate>& candidates) const {
+    if (nodes.empty()) return 0;
+    auto reach = [&] {
+      if (!(best < std::numeric_limits<double>::infinity())) return std::numeric_limits<double>::infinity();
+      return search_reach(best, 0.0, absolute_tolerance, slack);
+    };
+    struct Entry {
+      int node;
+      double d;
+    };
+    Entry stack[kMaxDepth + 2];  // one pending sibling per level, and the root
+    int top = 0;
+    stack[top++] = {0, nodes[0].volume.bound(q)};
+    std::uint64_t tests = 0;
+    double limit = reach();
+    while (top > 0) {
+      const Entry e = stack[--top];
+      if (e.d > limit) continue;
+      const Node& n = nodes[std::size_t(e.node)];
+      if (n.count > 0) {
+        for (int i = n.first, end = n.first + n.count; i < end; ++i) {
+          ++tests;
+          if (test_triangle(q, points, members[std::size_t(i)], absolute_tolerance, best, candidates)) limit = reach();
+        }
+        continue;
+      }
+      const double d0 = nodes[std::size_t(n.first)].volume.bound(q);
+      const double d1 = nodes[std::size_t(n.first) + 1].volume.bound(q);
+      // The nearer child on top of the stack. NaN distances (a non-finite
+      // query) compare false: the child is kept, as in a plain scan.
+      const bool first_nearer = !(d1 < d0);
+      const Entry farther{n.first + (first_nearer ? 1 : 0), first_nearer ? d1 : d0};
+      const Entry nearer{n.first + (first_nearer ? 0 : 1), first_nearer ? d0 : d1};
+      if (!(farther.d > limit)) stack[top++] = farther;
+      if (!(nearer.d > limit)) stack[top++] = nearer;
+    }
+    return tests;
   }
 };
 
-// Each node's members split at the median of their centroids along the
-// widest axis of the centroids' box, down to kLeafSize members; the boxes
-// bottom up (children come after their parent).
-BoxTree::BoxTree(const std::vector<Vec3>& points, std::vector<Member> list) : members(std::move(list)) {
-  const int n = int(members.size());
-  std::vector<Vec3> centroid(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) {
-    const auto& v = members[std::size_t(i)].v;
-    centroid[std::size_t(i)] = (points[v[0]] + points[v[1]] + points[v[2]]) / 3.0;
-  }
-  std::vector<int> order(static_cast<std::size_t>(n));
-  std::iota(order.begin(), order.end(), 0);
-  struct Range {
-    int node, begin, end, depth;
-  };
-  std::vector<Range> work;
-  if (n > 0) {
-    nodes.push_back(BoxNode{});
-    work.push_back({0, 0, n, 0});
-  }
-  while (!work.empty()) {
-    const Range r = work.back();
-    work.pop_back();
-    if (r.depth > kMaxDepth) throw Error("closest-point index: the box tree is deeper than its search stack");
-    if (r.end - r.begin <= kLeafSize) {
-      nodes[std::size_t(r.node)].first = r.begin;
-      nodes[std::size_t(r.node)].count = r.end - r.begin;
-      continue;
+// A fan: the triangles with a corner at one position that very many share.
+// A mesh whose vertices were partly moved onto one point (vertices a broken
+// writer left at the origin; a collapse gone wrong) stretches their faces
+// into long spikes from that point to the rest of the mesh. A spike's sphere
+// and its box are mostly empty, and thousands of them overlap everywhere:
+// every query tested most of them (the cow with 30 % of its vertices moved
+// onto one: 932 tests per query from the cow's surface, 2,904 vertices). The
+// cone from the shared corner bounds a spike tightly, and the spikes' cones
+// form a tree like the boxes'.
+constexpr int kFanTriangles = 256;  // triangles sharing a corner position to make a fan
+constexpr int kMaxFans = 64;        // the largest ones; each costs every fallback query a distance
+
+struct Fallback {
+  std::unique_ptr<VolumeTree<BoxVolume>> boxes;  // the triangles in no fan
+  std::vector<VolumeTree<ConeVolume>> fans;
+  std::vector<Vec3> apex;                        // of each fan
+  std::vector<double> extent;                    // of each fan: its triangles lie within this of the apex
+
+  Fallback(const std::vector<Vec3>& points, const std::vector<Member>& all) {
+    auto corner = [&](const Member& m, int k) -> Vec3 { return points[m.v[k]] + Vec3::Zero(); };  // -0 as 0
+    // Triangles per corner position (each triangle once per distinct position).
+    std::unordered_map<Vec3, int, PointHash> count;
+    for (const Member& m : all) {
+      const Vec3 a = corner(m, 0), b = corner(m, 1), c = corner(m, 2);
+      if (!(a.allFinite() && b.allFinite() && c.allFinite())) continue;
+      ++count[a];
+      if (b != a) ++count[b];
+      if (c != a && c != b) ++count[c];
     }
-    Vec3 clo = Vec3::Constant(std::numeric_limits<double>::infinity()), chi = -clo;
-    for (int i = r.begin; i < r.end; ++i) {
-      clo = clo.cwiseMin(centroid[std::size_t(order[std::size_t(i)])]);
-      chi = chi.cwiseMax(centroid[std::size_t(order[std::size_t(i)])]);
-    }
-    const Vec3 ext = chi - clo;
-    int axis = 0;
-    if (ext[1] > ext[axis]) axis = 1;
-    if (ext[2] > ext[axis]) axis = 2;
-    const int mid = r.begin + (r.end - r.begin) / 2;
-    // (NaN centroids, of triangles with non-finite corners, sort last: a
-    // strict weak order whatever the coordinates.)
-    auto key = [&](int i) {
-      const double c = centroid[std::size_t(i)][axis];
-      return std::isnan(c) ? std::numeric_limits<double>::infinity() : c;
-    };
-    std::nth_element(order.begin() + r.begin, order.begin() + mid, order.begin() + r.end, [&](int x, int y) {
-      const double cx = key(x), cy = key(y);
-      return cx < cy || (cx == cy && x < y);
+    std::vector<std::pair<int, Vec3>> big;  // (-count, position): the largest first, ties by position
+    for (const auto& [p, k] : count)
+      if (k >= kFanTriangles) big.push_back({-k, p});
+    std::sort(big.begin(), big.end(), [](const auto& x, const auto& y) {
+      if (x.first != y.first) return x.first < y.first;
+      return std::lexicographical_compare(x.second.data(), x.second.data() + 3, y.second.data(), y.second.data() + 3);
     });
-    const int child = int(nodes.size());
-    nodes[std::size_t(r.node)].first = child;
-    nodes[std::size_t(r.node)].count = 0;
-    nodes.push_back(BoxNode{});
-    nodes.push_back(BoxNode{});
-    work.push_back({child, r.begin, mid, r.depth + 1});
-    work.push_back({child + 1, mid, r.end, r.depth + 1});
-  }
-  std::vector<Vec3>().swap(centroid);
-  {
-    std::vector<Member> sorted(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) sorted[std::size_t(i)] = members[std::size_t(order[std::size_t(i)])];
-    members.swap(sorted);
-  }
-  for (std::size_t k = nodes.size(); k-- > 0;) {
-    BoxNode& node = nodes[k];
-    if (node.count > 0) {
-      Vec3 blo = Vec3::Constant(std::numeric_limits<double>::infinity()), bhi = -blo;
-      for (int i = node.first; i < node.first + node.count; ++i)
-        for (int c = 0; c < 3; ++c) {
-          blo = blo.cwiseMin(points[members[std::size_t(i)].v[c]]);
-          bhi = bhi.cwiseMax(points[members[std::size_t(i)].v[c]]);
+    if (big.size() > std::size_t(kMaxFans)) big.resize(kMaxFans);
+    std::unordered_map<Vec3, int, PointHash> fan_of;
+    for (std::size_t i = 0; i < big.size(); ++i) fan_of[big[i].second] = int(i);
+    std::vector<std::vector<Member>> fan_members(big.size());
+    std::vector<std::vector<ConeVolume>> cones(big.size());
+    std::vector<Member> rest;
+    std::vector<BoxVolume> boxes_of_rest;
+    for (const Member& m : all) {
+      // The fan of the corner whose fan comes first, if any.
+      int best_fan = -1, at = -1;
+      const Vec3 c[3] = {corner(m, 0), corner(m, 1), corner(m, 2)};
+      if (c[0].allFinite() && c[1].allFinite() && c[2].allFinite())
+        for (int k = 0; k < 3; ++k) {
+          const auto it = fan_of.find(c[k]);
+          if (it != fan_of.end() && (best_fan < 0 || it->second < best_fan)) best_fan = it->second, at = k;
         }
-      for (int c = 0; c < 3; ++c) {
-        node.lo[c] = blo[c];
-        node.hi[c] = bhi[c];
-      }
-    } else {
-      const BoxNode &a = nodes[std::size_t(node.first)], &b = nodes[std::size_t(node.first) + 1];
-      for (int c = 0; c < 3; ++c) {
-        node.lo[c] = std::min(a.lo[c], b.lo[c]);
-        node.hi[c] = std::max(a.hi[c], b.hi[c]);
+      // A wide triangle (a cone of more than 45 degrees around its axis)
+      // would widen the cones of the spikes it is grouped with: its box
+      // bounds it as well.
+      ConeVolume cone;
+      if (best_fan >= 0) cone = ConeVolume::of_triangle(c[at], c[(at + 1) % 3], c[(at + 2) % 3]);
+      if (best_fan >= 0 && cone.alpha <= 0.25 * kPi) {
+        fan_members[std::size_t(best_fan)].push_back(m);
+        cones[std::size_t(best_fan)].push_back(cone);
+      } else {
+        rest.push_back(m);
+        const Vec3 &a = points[m.v[0]], &b = points[m.v[1]], &d = points[m.v[2]];
+        boxes_of_rest.push_back({a.cwiseMin(b).cwiseMin(d), a.cwiseMax(b).cwiseMax(d)});
       }
     }
+    boxes = std::make_unique<VolumeTree<BoxVolume>>(std::move(rest), boxes_of_rest);
+    for (std::size_t i = 0; i < big.size(); ++i) {
+      fans.emplace_back(std::move(fan_members[i]), cones[i]);
+      apex.push_back(big[i].second);
+      extent.push_back(fans.back().nodes[0].volume.extent);
+    }
   }
-}
+};
 
 }  // namespace
 
@@ -359,12 +549,14 @@ struct ClosestPointIndex::Impl {
   std::vector<std::unique_ptr<RadiusClass>> classes;  // searched in this order (most populated first)
   double absolute_tolerance = 0.0;   // 1e-14 * diagonal
   double slack = 0.0;                // absolute search margin for coordinate rounding
-  mutable std::once_flag tree_once;  // the box tree, built on the first query that needs it
-  mutable std::unique_ptr<BoxTree> tree;
+  mutable std::once_flag fallback_once;  // the fallback trees, built on the first query that needs them
+  mutable std::unique_ptr<Fallback> fallback;
+  mutable std::atomic<bool> fallback_ready{false};
 
   SurfacePoint closest(const Vec3& q, std::vector<Candidate>& candidates) const;
-  // The box tree's search for q; what closest() falls back to.
-  void closest_by_boxes(const Vec3& q, std::vector<Candidate>& candidates, double& best) const;
+  // The fallback's search for q (what closest() falls back to): the box
+  // tree, then the fans within reach.
+  void closest_by_fallback(const Vec3& q, std::vector<Candidate>& candidates, double& best) const;
 };
 
 namespace {
@@ -395,7 +587,7 @@ class BoundedSearch {
     const Member& m = cls_.members[i];
     const double reach = search_reach(*best_, m.radius, absolute_tolerance_, slack_);
     if (centre_dist2 > reach * reach) return true;
-    if (tests_ == budget_) {  // too many for this search: stop it (closest() takes the box tree)
+    if (tests_ == budget_) {  // too many for this search: stop it (closest() takes the fallback trees)
       over_ = true;
       return false;
     }
@@ -440,7 +632,7 @@ class BoundedSearch {
 }  // namespace
 
 // Exact tests the sphere search may make for one query before it hands the
-// query to the box tree. The most measured on sound meshes: 235 (a vertex of
+// query to the fallback trees. The most measured on sound meshes: 235 (a vertex of
 // the 438k dragon against its noisy copy; 118 at 112k, at most 36 on the
 // mepp2 pairs); a vertex of bimba against bimba flattened onto a plane about
 // 4 units away made 4,608.
@@ -449,6 +641,14 @@ constexpr std::uint64_t kSphereSearchBudget = 512;
 SurfacePoint ClosestPointIndex::Impl::closest(const Vec3& q, std::vector<Candidate>& candidates) const {
   candidates.clear();
   double best = std::numeric_limits<double>::infinity();
+  if (fallback_ready.load(std::memory_order_acquire)) {
+    // Once a query needed the fallback, the surface is one the spheres bound
+    // badly, and its neighbours likely need it too: every query goes there
+    // (both searches give the same answer, so which query goes where, which
+    // depends on the threads' timing, changes no result).
+    closest_by_fallback(q, candidates, best);
+    return detail::pick_tie_winner(candidates, best, absolute_tolerance, q);
+  }
   const double query[3] = {q.x(), q.y(), q.z()};
   std::uint64_t tests = 0;
   bool over = false;
@@ -460,60 +660,30 @@ SurfacePoint ClosestPointIndex::Impl::closest(const Vec3& q, std::vector<Candida
   }
   triangle_tests += tests;
   if (over) {
-    // Start again with the box tree (the same answer; see BoxTree).
-    std::call_once(tree_once, [this] {
+    // Start again with the fallback trees (the same answer; see VolumeTree).
+    std::call_once(fallback_once, [this] {
       std::vector<Member> all;
       for (const auto& cls : classes) all.insert(all.end(), cls->members.begin(), cls->members.end());
-      tree = std::make_unique<BoxTree>(points, std::move(all));
+      fallback = std::make_unique<Fallback>(points, all);
+      fallback_ready.store(true, std::memory_order_release);
     });
     candidates.clear();
     best = std::numeric_limits<double>::infinity();
-    closest_by_boxes(q, candidates, best);
+    closest_by_fallback(q, candidates, best);
   }
   // SPEC tie rule: lowest face index within the tolerance of the minimum
   // (face -1 only with non-finite coordinates).
   return detail::pick_tie_winner(candidates, best, absolute_tolerance, q);
 }
 
-void ClosestPointIndex::Impl::closest_by_boxes(const Vec3& q, std::vector<Candidate>& candidates,
-                                               double& best) const {
-  const BoxTree& t = *tree;
-  if (t.nodes.empty()) return;
-  const double query[3] = {q.x(), q.y(), q.z()};
-  auto reach2 = [&] {
-    if (!(best < std::numeric_limits<double>::infinity())) return std::numeric_limits<double>::infinity();
-    const double r = search_reach(best, 0.0, absolute_tolerance, slack);
-    return std::max(r * r, std::numeric_limits<double>::min());
-  };
-  struct Entry {
-    int node;
-    double d2;
-  };
-  Entry stack[BoxTree::kMaxDepth + 2];  // one pending sibling per level, and the root
-  int top = 0;
-  stack[top++] = {0, BoxTree::box_distance2(t.nodes[0], query)};
-  std::uint64_t tests = 0;
-  double limit2 = reach2();
-  while (top > 0) {
-    const Entry e = stack[--top];
-    if (e.d2 > limit2) continue;
-    const BoxNode& n = t.nodes[std::size_t(e.node)];
-    if (n.count > 0) {
-      for (int i = n.first, end = n.first + n.count; i < end; ++i) {
-        ++tests;
-        if (test_triangle(q, points, t.members[std::size_t(i)], absolute_tolerance, best, candidates)) limit2 = reach2();
-      }
-      continue;
-    }
-    const double d0 = BoxTree::box_distance2(t.nodes[std::size_t(n.first)], query);
-    const double d1 = BoxTree::box_distance2(t.nodes[std::size_t(n.first) + 1], query);
-    // The nearer child on top of the stack. NaN distances (a non-finite
-    // query) compare false: the child is kept, as in a plain scan.
-    const bool first_nearer = !(d1 < d0);
-    const Entry farther{n.first + (first_nearer ? 1 : 0), first_nearer ? d1 : d0};
-    const Entry nearer{n.first + (first_nearer ? 0 : 1), first_nearer ? d0 : d1};
-    if (!(farther.d2 > limit2)) stack[top++] = farther;
-    if (!(nearer.d2 > limit2)) stack[top++] = nearer;
+void ClosestPointIndex::Impl::closest_by_fallback(const Vec3& q, std::vector<Candidate>& candidates,
+                                                  double& best) const {
+  const Fallback& f = *fallback;
+  std::uint64_t tests = f.boxes->search(q, points, absolute_tolerance, slack, best, candidates);
+  for (std::size_t i = 0; i < f.fans.size(); ++i) {
+    // A fan wholly beyond reach costs one distance.
+    if ((q - f.apex[i]).norm() - f.extent[i] > search_reach(best, 0.0, absolute_tolerance, slack)) continue;
+    tests += f.fans[i].search(q, points, absolute_tolerance, slack, best, candidates);
   }
   triangle_tests += tests;
 }

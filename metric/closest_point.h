@@ -86,8 +86,9 @@ inline SurfacePoint pick_tie_winner(const std::vector<ClosestCandidate>& candida
 }  // namespace detail
 
 /// Closest-point queries against one surface: nanoflann kd-trees over the
-/// triangles' bounding spheres (a bounding-box tree for the queries far from
-/// a flat surface, which the spheres prune badly), exact point-triangle
+/// triangles' bounding spheres (trees of boxes and of cones from shared
+/// corners where the spheres prune badly: queries far from a flat surface,
+/// spikes left by vertices moved onto one point), exact point-triangle
 /// distance on the candidates. Correct also where the nearest vertex does not
 /// belong to the nearest triangle.
 ///

@@ -418,3 +418,46 @@ TEST_CASE("thousands of segment triangles stacked along a few segments: exact, a
   CHECK(msdm::detail::closest_point_tests() - before < 300);
   CHECK(at.face == int(sphere.triangles.size()));  // the first (p, p, q) of the stack
 }
+
+TEST_CASE("a mesh with a third of its vertices moved onto one point: exact, and a few tests per query") {
+  // Vertices a broken writer left at one point (two points here): their
+  // faces become long spikes from there to the rest of the mesh, thousands
+  // of them overlapping everywhere. Their spheres and boxes are mostly empty,
+  // so a query near the original surface tested hundreds of them (550 per
+  // query here); past the sphere search's budget the queries go to the
+  // fallback trees, where the triangles sharing a corner position with
+  // hundreds of others are bounded by their cones from it (31 per query).
+  const msdm::Surface sphere = surface_of(msdm::test::add_noise(msdm::test::make_sphere(1.0, 4), 1e-3, 12));
+  std::vector<Vec3> points = sphere.points;
+  const Vec3 p1 = sphere.points[7], p2 = sphere.points[900] * 0.5;  // one on the surface, one inside
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (Vec3& x : points) {
+    const double r = u(rng);
+    if (r < 0.25) x = p1;
+    else if (r < 0.33) x = p2;
+  }
+  // Queries: points of the original sphere (where the Hausdorff samples of
+  // the original fall), random points, and points at and around p1 and p2
+  // (where every spike of a fan is at the same distance: the tie rule).
+  std::vector<Vec3> queries = near_surface(sphere.points, sphere.triangles, 1200, 0.01, 14);
+  const std::vector<Vec3> box = random_points(200, Vec3::Constant(-1.3), Vec3::Constant(1.3), 15);
+  queries.insert(queries.end(), box.begin(), box.end());
+  const std::vector<Vec3> far = random_points(100, Vec3::Constant(-5.0), Vec3::Constant(5.0), 16);  // behind the apexes too
+  queries.insert(queries.end(), far.begin(), far.end());
+  for (const Vec3& c : {p1, p2}) {
+    queries.push_back(c);
+    for (int k = 0; k < 50; ++k) queries.push_back(c + 1e-3 * Vec3(k % 3 - 1.0, k % 5 - 2.0, k % 7 - 3.0));
+  }
+  compare_with_brute_force(points, sphere.triangles, queries);
+  const ClosestPointIndex index(points, sphere.triangles);
+  const std::uint64_t before = msdm::detail::closest_point_tests();
+  for (std::size_t i = 0; i < 1200; ++i) index.closest(queries[i]);
+  const double per_query = double(msdm::detail::closest_point_tests() - before) / 1200.0;
+  MESSAGE("exact triangle tests per query near the original surface: " << per_query);
+  CHECK(per_query < 60.0);
+  // At the apex every triangle of its fan is at distance 0: the first wins.
+  const SurfacePoint at = index.closest(p1);
+  CHECK(at.distance == 0.0);
+  CHECK(at.face == brute_force(points, sphere.triangles, p1).face);
+}
