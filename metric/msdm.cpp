@@ -166,7 +166,7 @@ class WindowNearest {
   /// Columns over axis au and rows over axis av: uniform, or split at the
   /// bounds bu (bv) when `quantiles`.
   struct Grid {
-    int au = 0, av = 1, gu = 1, gv = 1;
+    int au = 0, av = 1, aw = 2, gu = 1, gv = 1;  // aw: the third axis, not gridded
     double minu = 0, minv = 0, invu = 0, invv = 0;
     bool quantiles = false;
     std::vector<double> bu, bv;
@@ -195,6 +195,7 @@ class WindowNearest {
     std::vector<int> start, fill, cell;
     std::vector<Entry> entries;
     std::vector<double> col_lo, col_hi, row_lo, row_hi;
+    double w_lo = 0.0, w_hi = 0.0;  ///< the range of the third axis (aw) over all points
   };
   /// A set's distinct positions in order of first occurrence, the index of
   /// each one's first occurrence, and for each point the position it is at.
@@ -233,6 +234,7 @@ class WindowNearest {
     std::sort(order, order + 3, [&](int i, int j) { return ext[i] > ext[j] || (ext[i] == ext[j] && i < j); });
     g.au = order[0];
     g.av = order[1];
+    g.aw = order[2];
     const double eu = ext[g.au], ev = ext[g.av];
     // ev / h = sqrt(cells ev / eu) rows.
     const int cells = int(std::clamp<std::size_t>(cells_wanted, 1, std::size_t(1) << 30));
@@ -308,8 +310,12 @@ class WindowNearest {
     s.col_hi.assign(g.gu, -inf);
     s.row_lo.assign(g.gv, inf);
     s.row_hi.assign(g.gv, -inf);
+    s.w_lo = inf;
+    s.w_hi = -inf;
     for (std::size_t i = 0; i < n; ++i) {
       const double u = pts[i][g.au], v = pts[i][g.av];
+      s.w_lo = std::min(s.w_lo, pts[i][g.aw]);
+      s.w_hi = std::max(s.w_hi, pts[i][g.aw]);
       const int cu = g.column(u), cv = g.row(v);
       s.cell[i] = cu * g.gv + cv;
       ++s.start[s.cell[i] + 1];
@@ -366,7 +372,11 @@ class WindowNearest {
           const double gu = std::min(beyond_u_hi - qu, qu - beyond_u_lo);
           const double gv = std::min(beyond_v_hi - qv, qv - beyond_v_lo);
           const double gap = std::max(std::min(gu, gv), 0.0);
-          if (!(gap * gap * kShrink > bd)) rings(g, P, q, cu, cv, bd, best);
+          // Every point of P is at least gw away along the third axis (a
+          // window far from the other one, as a mesh squashed onto a line
+          // puts it, is pruned by that gap, not found only ring by ring).
+          const double gw = std::max({P.w_lo - q[g.aw], q[g.aw] - P.w_hi, 0.0});
+          if (!((gap * gap + gw * gw) * kShrink > bd)) rings(g, P, q, cu, cv, gw * gw, bd, best);
           out[qen.index] = best;
         }
       }
@@ -419,8 +429,10 @@ class WindowNearest {
 
   /// Continues the search for q (in cell (qc, qr) of g, its 3 x 3 block
   /// done) ring by ring from ring 2, lexicographically on (squared distance,
-  /// index).
-  void rings(const Grid& g, const Set& P, const Vec3& q, int qc, int qr, double& bd, std::size_t& best) const {
+  /// index). gw2: a lower bound of every point's squared gap along the third
+  /// axis.
+  void rings(const Grid& g, const Set& P, const Vec3& q, int qc, int qr, double gw2, double& bd,
+             std::size_t& best) const {
     const double qu = q[g.au], qv = q[g.av];
     auto scan_cell = [&](int cu, int cv) {
       const int cell = cu * g.gv + cv;
@@ -434,13 +446,20 @@ class WindowNearest {
         }
       }
     };
-    // Lower bounds on the coordinate gap to the points of column (row) c.
-    auto gap_u = [&](int c) { return c > qc ? P.col_lo[c] - qu : c < qc ? qu - P.col_hi[c] : 0.0; };
-    auto gap_v = [&](int c) { return c > qr ? P.row_lo[c] - qv : c < qr ? qv - P.row_hi[c] : 0.0; };
+    // Lower bounds on the coordinate gap to the points of column (row) c:
+    // their coordinates lie between the least over the columns >= c and the
+    // greatest over the columns <= c (the query's own column too, which a
+    // query outside the grid is clamped to).
+    auto gap_u = [&](int c) {
+      return c > qc ? P.col_lo[c] - qu : c < qc ? qu - P.col_hi[c] : std::max(P.col_lo[c] - qu, qu - P.col_hi[c]);
+    };
+    auto gap_v = [&](int c) {
+      return c > qr ? P.row_lo[c] - qv : c < qr ? qv - P.row_hi[c] : std::max(P.row_lo[c] - qv, qv - P.row_hi[c]);
+    };
     auto pruned = [&](double gu, double gv) {
       gu = std::max(gu, 0.0);
       gv = std::max(gv, 0.0);
-      return (gu * gu + gv * gv) * kShrink > bd;
+      return (gu * gu + gv * gv + gw2) * kShrink > bd;
     };
     auto visit = [&](int cu, int cv) {
       if (!pruned(gap_u(cu), gap_v(cv))) scan_cell(cu, cv);

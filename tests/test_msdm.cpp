@@ -287,3 +287,33 @@ TEST_CASE("window nearest-neighbour search: a window against its coarsely quanti
     CHECK(measured < std::size_t(n) * 100);
   }
 }
+
+TEST_CASE("window nearest-neighbour search: a window far from the other stays exact and cheap") {
+  // A mesh with most of its vertices squashed onto a line: its window at a
+  // vertex is a few thousand points along the line, and the other mesh's
+  // window at the same vertex a patch far from it. The search grids the
+  // target over its two widest axes; the gaps along those axes to the query's
+  // own column and row (a query outside the grid is clamped to them) and
+  // along the third axis to all the target's points bound the distances.
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const int n = 3000;
+  std::vector<Vec3> line, patch;
+  for (int i = 0; i < n; ++i) line.push_back(Vec3(0.03 * unit(rng), 0.0, 0.0));
+  for (int i = 0; i < 400; ++i) {
+    const double u = unit(rng), v = unit(rng);
+    patch.push_back(Vec3(0.01 * u, 0.2 + 0.01 * v, 0.3 + 0.002 * u * v));
+  }
+  for (const bool from_patch : {true, false}) {
+    const std::vector<Vec3>& pts = from_patch ? line : patch;
+    const std::vector<Vec3>& queries = from_patch ? patch : line;
+    CHECK(mismatches(pts, queries) == 0);
+    std::vector<std::size_t> got;
+    const std::size_t measured = msdm::detail::nearest_indices(pts, queries, got);
+    MESSAGE("distances measured for ", queries.size(), " queries from the ", std::string(from_patch ? "patch" : "line"),
+            ": ", measured);
+    // A scan per query measures 1.2M, which the search did before those gaps
+    // (both ways); now 2,410 from the patch and 148,645 from the line.
+    CHECK(measured < queries.size() * 100);
+  }
+}
