@@ -65,3 +65,13 @@ target_compile_definitions(bench_adaptive_quantize PRIVATE MSDM_BENCH_SHARED_DAT
 
 # Incremental engine: update after one collapse versus a full evaluation.
 msdm_add_bench(bench_engine bench_engine.cpp)
+
+# bench_degenerate: `msdm compare` on degenerate copies of a mesh (vertices
+# collapsed onto one point, flattened, squashed onto a line, quantized to 2
+# bits): the times and values of the cases a sound mesh never reaches.
+msdm_add_bench(bench_degenerate bench_degenerate.cpp)
+target_link_libraries(bench_degenerate PRIVATE bench_util)
+target_compile_definitions(bench_degenerate PRIVATE
+  MSDM_BENCH_TOOL="$<TARGET_FILE:msdm_tool>"
+  MSDM_BENCH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+add_dependencies(bench_degenerate msdm_tool)
