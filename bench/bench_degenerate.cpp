@@ -18,7 +18,7 @@
 //                           segments
 //
 //   bench_degenerate [--cache DIR] [--data DIR] [--out DIR] [--msdm TOOL] [--timeout S] [--copies A,B,..] MESH...
-//   MESH: bimba | armadillo | dragon-res2 | dragon-res3 | dragon-res4 | dragon-vrip | a path
+//   MESH: cow | bimba | armadillo | dragon-res2 | dragon-res3 | dragon-res4 | dragon-vrip | a path
 #include "algorithms/quantize.h"
 #include "metric/mesh_io.h"
 #include "bench/bench_util.h"

@@ -46,6 +46,7 @@ std::string default_cache(const std::string& fallback) {
 }
 
 std::string named_mesh(const std::string& name, const std::string& data, const std::string& cache) {
+  if (name == "cow") return data + "/mepp2/cow.off";
   if (name == "bimba") return data + "/mepp2/bimba_original.off";
   if (name == "armadillo") return data + "/mepp2/armadillo.obj";
   if (name.rfind("dragon-", 0) == 0) {

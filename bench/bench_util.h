@@ -26,7 +26,7 @@ std::string stem_of(const std::string& path);
 /// The benchmark cache: $MSDM_BENCH_CACHE when set and not empty, else `fallback`.
 std::string default_cache(const std::string& fallback);
 
-/// The mesh a quantization benchmark names: "bimba" and "armadillo" in
+/// The mesh a quantization benchmark names: "cow", "bimba" and "armadillo" in
 /// DATA/mepp2 (the shared data), "dragon-resN" (or "dragon-vrip") in the
 /// cache's dragon ladder, anything else a path.
 std::string named_mesh(const std::string& name, const std::string& data, const std::string& cache);
