@@ -25,7 +25,7 @@
 // 4 units from it, bimba being about 1 across: 4,608 tests per query became
 // 537), and, for the triangles with a corner at a position shared by hundreds
 // of them, cones from that corner (the cow with 30 % of its vertices moved
-// onto one point: 932 tests per query from the cow's surface became 39).
+// onto one point: 932 tests per query from the cow's surface became 30).
 //
 // Tie rule (SPEC): the winner is the lowest face index among the triangles
 // whose distance is <= dmin + tol(dmin), with
@@ -257,6 +257,9 @@ void bounding_sphere(const Triangle& t, Vec3* centre, double* radius) {
 // (ConeVolume, see Fan).
 struct BoxVolume {
   Vec3 lo, hi;
+  static BoxVolume of_triangle(const Vec3& a, const Vec3& b, const Vec3& c) {
+    return {a.cwiseMin(b).cwiseMin(c), a.cwiseMax(b).cwiseMax(c)};
+  }
   static BoxVolume merge(const BoxVolume& a, const BoxVolume& b) { return {a.lo.cwiseMin(b.lo), a.hi.cwiseMax(b.hi)}; }
   Vec3 key() const { return 0.5 * (lo + hi); }
   /// Distance from q to the box (0 inside).
@@ -326,8 +329,7 @@ struct ConeVolume {
   static ConeVolume of_triangle(const Vec3& apex, const Vec3& b, const Vec3& c) {
     const Vec3 eb = b - apex, ec = c - apex;
     const double lb = eb.norm(), lc = ec.norm();
-    ConeVolume out{apex, Vec3(1, 0, 0), kPi, std::max(lb, lc), 0.0, 0.0,
-                   BoxVolume{apex.cwiseMin(b).cwiseMin(c), apex.cwiseMax(b).cwiseMax(c)}};
+    ConeVolume out{apex, Vec3(1, 0, 0), kPi, std::max(lb, lc), 0.0, 0.0, BoxVolume::of_triangle(apex, b, c)};
     double alpha = kPi;
     if (lb > 0.0 && lc > 0.0) {
       const Vec3 ub = eb / lb, uc = ec / lc;
@@ -481,9 +483,7 @@ constexpr int kMaxFans = 64;        // the largest ones; each costs every fallba
 
 struct Fallback {
   std::unique_ptr<VolumeTree<BoxVolume>> boxes;  // the triangles in no fan
-  std::vector<VolumeTree<ConeVolume>> fans;
-  std::vector<Vec3> apex;                        // of each fan
-  std::vector<double> extent;                    // of each fan: its triangles lie within this of the apex
+  std::vector<VolumeTree<ConeVolume>> fans;      // none empty (a query pays each root's bound)
 
   Fallback(const std::vector<Vec3>& points, const std::vector<Member>& all) {
     auto corner = [&](const Member& m, int k) -> Vec3 { return points[m.v[k]] + Vec3::Zero(); };  // -0 as 0
@@ -521,24 +521,22 @@ struct Fallback {
         }
       // A wide triangle (a cone of more than 45 degrees around its axis)
       // would widen the cones of the spikes it is grouped with: its box
-      // bounds it as well.
-      ConeVolume cone;
-      if (best_fan >= 0) cone = ConeVolume::of_triangle(c[at], c[(at + 1) % 3], c[(at + 2) % 3]);
-      if (best_fan >= 0 && cone.alpha <= 0.25 * kPi) {
-        fan_members[std::size_t(best_fan)].push_back(m);
-        cones[std::size_t(best_fan)].push_back(cone);
-      } else {
-        rest.push_back(m);
-        const Vec3 &a = points[m.v[0]], &b = points[m.v[1]], &d = points[m.v[2]];
-        boxes_of_rest.push_back({a.cwiseMin(b).cwiseMin(d), a.cwiseMax(b).cwiseMax(d)});
+      // bounds it as well. (A position all of whose triangles are wide, as
+      // right angles on a lattice make, gets no fan.)
+      if (best_fan >= 0) {
+        const ConeVolume cone = ConeVolume::of_triangle(c[at], c[(at + 1) % 3], c[(at + 2) % 3]);
+        if (cone.alpha <= 0.25 * kPi) {
+          fan_members[std::size_t(best_fan)].push_back(m);
+          cones[std::size_t(best_fan)].push_back(cone);
+          continue;
+        }
       }
+      rest.push_back(m);
+      boxes_of_rest.push_back(BoxVolume::of_triangle(points[m.v[0]], points[m.v[1]], points[m.v[2]]));
     }
     boxes = std::make_unique<VolumeTree<BoxVolume>>(std::move(rest), boxes_of_rest);
-    for (std::size_t i = 0; i < big.size(); ++i) {
-      fans.emplace_back(std::move(fan_members[i]), cones[i]);
-      apex.push_back(big[i].second);
-      extent.push_back(fans.back().nodes[0].volume.extent);
-    }
+    for (std::size_t i = 0; i < big.size(); ++i)
+      if (!fan_members[i].empty()) fans.emplace_back(std::move(fan_members[i]), cones[i]);
   }
 };
 
@@ -641,26 +639,24 @@ constexpr std::uint64_t kSphereSearchBudget = 512;
 SurfacePoint ClosestPointIndex::Impl::closest(const Vec3& q, std::vector<Candidate>& candidates) const {
   candidates.clear();
   double best = std::numeric_limits<double>::infinity();
-  if (fallback_ready.load(std::memory_order_acquire)) {
-    // Once a query needed the fallback, the surface is one the spheres bound
-    // badly, and its neighbours likely need it too: every query goes there
-    // (both searches give the same answer, so which query goes where, which
-    // depends on the threads' timing, changes no result).
-    closest_by_fallback(q, candidates, best);
-    return detail::pick_tie_winner(candidates, best, absolute_tolerance, q);
-  }
+  // Once a query needed the fallback, the surface is one the spheres bound
+  // badly, and its neighbours likely need it too: every query goes there
+  // (both searches give the same answer, so which query goes where, which
+  // depends on the threads' timing, changes no result).
+  bool over = fallback_ready.load(std::memory_order_acquire);
   const double query[3] = {q.x(), q.y(), q.z()};
   std::uint64_t tests = 0;
-  bool over = false;
-  for (const auto& cls : classes) {
+  for (std::size_t k = 0; k < classes.size() && !over; ++k) {
+    const auto& cls = classes[k];
     BoundedSearch search(absolute_tolerance, slack, *cls, q, &best, &candidates, kSphereSearchBudget - tests);
     cls->tree->findNeighbors(search, query, nanoflann::SearchParams());
     tests += search.tests();
-    if ((over = search.over_budget())) break;
+    over = search.over_budget();
   }
   triangle_tests += tests;
   if (over) {
-    // Start again with the fallback trees (the same answer; see VolumeTree).
+    // The fallback trees (from the start, for a query the spheres gave up
+    // on): the same answer; see VolumeTree.
     std::call_once(fallback_once, [this] {
       std::vector<Member> all;
       for (const auto& cls : classes) all.insert(all.end(), cls->members.begin(), cls->members.end());
@@ -680,10 +676,11 @@ void ClosestPointIndex::Impl::closest_by_fallback(const Vec3& q, std::vector<Can
                                                   double& best) const {
   const Fallback& f = *fallback;
   std::uint64_t tests = f.boxes->search(q, points, absolute_tolerance, slack, best, candidates);
-  for (std::size_t i = 0; i < f.fans.size(); ++i) {
-    // A fan wholly beyond reach costs one distance.
-    if ((q - f.apex[i]).norm() - f.extent[i] > search_reach(best, 0.0, absolute_tolerance, slack)) continue;
-    tests += f.fans[i].search(q, points, absolute_tolerance, slack, best, candidates);
+  for (const VolumeTree<ConeVolume>& fan : f.fans) {
+    // A fan wholly beyond reach costs one distance (its root's cheapest bound).
+    const ConeVolume& root = fan.nodes[0].volume;
+    if ((q - root.apex).norm() - root.extent > search_reach(best, 0.0, absolute_tolerance, slack)) continue;
+    tests += fan.search(q, points, absolute_tolerance, slack, best, candidates);
   }
   triangle_tests += tests;
 }

@@ -46,11 +46,11 @@ bool has_area(const Surface& s) {
 
 void check_metric_input(const char* metric, const Surface& reference, const Surface& test) {
   for (const Surface* s : {&reference, &test}) {
-    const std::string which = std::string(metric) + ": the " + (s == &reference ? "reference" : "test") + " mesh has ";
-    if (s->face_count() == 0) throw Error(which + "no face");
+    const std::string which = std::string(metric) + ": the " + (s == &reference ? "reference" : "test") + " mesh";
+    if (s->face_count() == 0) throw Error(which + " has no face");
     if (!has_area(*s))
-      throw Error(which + "no surface: all " + std::to_string(s->face_count()) + " triangles have zero area");
-    check_locality(*s, std::string(metric) + ": the " + (s == &reference ? "reference" : "test") + " mesh");
+      throw Error(which + " has no surface: all " + std::to_string(s->face_count()) + " triangles have zero area");
+    check_locality(*s, which);
   }
 }
 

@@ -58,7 +58,8 @@ struct Surface {
   /// are worked on close together in time and share the caches (on a mesh
   /// whose file order is random, MSDM2 takes a third of the time). Never
   /// the order of a result: every vertex's work is its own. Empty: index order;
-  /// otherwise it must be a permutation of the vertices (the loops trust it).
+  /// otherwise it must be a permutation of the vertices (check_locality: the
+  /// metrics and the curvature fields refuse another).
   std::vector<int> locality;
 
   std::size_t vertex_count() const { return points.size(); }

@@ -461,3 +461,25 @@ TEST_CASE("a mesh with a third of its vertices moved onto one point: exact, and 
   CHECK(at.distance == 0.0);
   CHECK(at.face == brute_force(points, sphere.triangles, p1).face);
 }
+
+TEST_CASE("a corner position shared by hundreds of wide triangles only: exact, no empty fan") {
+  // Hundreds of triangles with a right angle at one position (a coarse
+  // lattice makes such corners) are all too wide for a cone from there, so
+  // that position's fan has no member; queries far above a plane beside them
+  // make the index build its fallback trees, fans included.
+  const msdm::Surface plane = surface_of(msdm::test::make_plane(1.0, 60));  // 7,200 triangles on z = 0
+  std::vector<Vec3> points = plane.points;
+  Triangles tris = plane.triangles;
+  const Vec3 p(0.1, 0.1, -1.0);
+  for (int k = 0; k < 300; ++k) {
+    const int i = int(points.size());
+    const double s = 0.001 * (k + 1);
+    points.insert(points.end(), {p, p + Vec3(s, 0.0, 0.0), p + Vec3(0.0, s, 0.0)});
+    tris.push_back({i, i + 1, i + 2});
+  }
+  std::vector<Vec3> queries = random_points(200, Vec3(-0.6, -0.6, 3.5), Vec3(0.6, 0.6, 4.5), 17);
+  const std::vector<Vec3> below = random_points(100, Vec3(-0.2, -0.2, -1.5), Vec3(0.4, 0.4, -0.5), 18);
+  queries.insert(queries.end(), below.begin(), below.end());
+  queries.push_back(p);
+  compare_with_brute_force(points, tris, queries);
+}

@@ -259,7 +259,13 @@ TEST_CASE("a locality order that is not a permutation is refused, not trusted") 
   CHECK_THROWS_WITH_AS(closest_points(ClosestPointIndex(b), a.points, 2, &order), doctest::Contains("not a permutation"),
                        msdm::Error);
   order.pop_back();  // another size: ignored (a Morton order of the queries is made), as documented
-  CHECK(closest_points(ClosestPointIndex(b), a.points, 2, &order).size() == a.vertex_count());
+  const auto with_other_size = closest_points(ClosestPointIndex(b), a.points, 2, &order);
+  const auto without = closest_points(ClosestPointIndex(b), a.points, 2);
+  REQUIRE(with_other_size.size() == without.size());
+  for (std::size_t i = 0; i < without.size(); ++i) {
+    CHECK(with_other_size[i].face == without[i].face);
+    CHECK(with_other_size[i].distance == without[i].distance);
+  }
 }
 
 TEST_CASE("the global value is the cubic mean of the local values; local values average the scales") {
