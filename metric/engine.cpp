@@ -144,6 +144,11 @@ const std::vector<double>& Msdm2Engine::backward_local() const {
   return backward_->local();
 }
 
+std::size_t Msdm2Engine::walked() const {
+  if (msdm_) return msdm_->walked();
+  return (tracker_ ? tracker_->walked() : 0) + (backward_ ? backward_->walked() : 0);
+}
+
 std::size_t Msdm2Engine::samples() const {
   if (msdm_) return msdm_->result().samples;
   return (tracker_ ? tracker_->samples() : 0) + (backward_ ? backward_->samples() : 0);

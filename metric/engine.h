@@ -79,6 +79,9 @@ class Msdm2Engine {
   const std::vector<double>& backward_local() const;
   /// Window samples of the current state, both followed directions.
   std::size_t samples() const;
+  /// Windows the last update walked (recomputed), both followed directions:
+  /// what an edit cost; every window after construction.
+  std::size_t walked() const;
   /// The working mesh as the metric sees it. Its `triangles` are indexed by
   /// OpenMesh face index, deleted faces included (see face_alive()).
   const Surface& working_surface() const { return d_; }

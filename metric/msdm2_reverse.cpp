@@ -110,6 +110,7 @@ void Msdm2ReverseTracker::full_evaluation() {
   samples_ = win.samples();
   m.pooled.set_all(local_, [&](int v) { return !r.isolated(v); });
   m.pooled.total(pooled_sum_, counted_, value_);
+  walked_ = counted_;
   m.d_grid.build(m.d, m.h[0]);
 }
 
@@ -206,6 +207,7 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
   touched.clear();
   win.recompute(m.threads, touched);
   samples_ = win.samples();
+  walked_ = touched.size();
   recombine(touched, r.vertex_count(), ru, m.list_blocks, local_, m.pooled,
             [&](int v) { return win.combine(v); }, [&](int v) { return !r.isolated(v); },
             j.open ? &j.pool : nullptr);

@@ -141,6 +141,7 @@ void Msdm2Tracker::full_evaluation() {
   samples_ = win.samples();
   m.pooled.set_all(local_, [&](int v) { return !d.isolated(v); });
   m.pooled.total(pooled_sum_, counted_, value_);
+  walked_ = counted_;
   if (m.incremental) m.grid.build(d, m.rw[0]);
 }
 
@@ -198,7 +199,17 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
     u.start(d.vertex_count(), k_list);
     for (const Vec3& p : sources) u.add_near(grid, p, m.h[s] * kQueryReach, d.points);
     curvature_of(d, k_list, m.h[s], maxdim_, m.threads, m.curvature_scratch, m.new_k);
-    for (std::size_t i = 0; i < k_list.size(); ++i) win.set_curvature(k_list[i], s, 0, m.new_k[i]);
+    // Only curvatures that changed make their windows change: the others
+    // leave the list (a region that reaches an edit only through the grid's
+    // radius, not along the surface, keeps its value bit for bit).
+    std::size_t changed = 0;
+    for (std::size_t i = 0; i < k_list.size(); ++i) {
+      const int v = k_list[i];
+      if (m.new_k[i] == win.curvature(v, s, 0)) continue;
+      win.set_curvature(v, s, 0, m.new_k[i]);
+      k_list[changed++] = v;
+    }
+    k_list.resize(changed);
 
     // Windows that read a changed vertex: its data is read where the window
     // visits it or one of its neighbours (a clipped edge), within rw.
@@ -229,6 +240,7 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
   touched.clear();
   win.recompute(m.threads, touched);
   samples_ = win.samples();
+  walked_ = touched.size();
 
   // Combine the scales of every touched vertex and re-add the blocks.
   for (int v : edit.removed) touched.push_back(v);

@@ -37,6 +37,9 @@ class Msdm2DirectionState {
   std::size_t counted() const { return counted_; }         ///< non-isolated vertices of the walked surface
   const std::vector<double>& local() const { return local_; }  ///< per vertex of the walked surface
   std::size_t samples() const { return samples_; }         ///< window samples of the current state, all scales
+  /// Windows (centres, all their scales in one walk) the last update walked;
+  /// every non-isolated vertex after a full evaluation.
+  std::size_t walked() const { return walked_; }
 
   /// The result in the shape of msdm2_direction().
   Msdm2Direction result() const {
@@ -49,7 +52,7 @@ class Msdm2DirectionState {
 
  protected:
   double value_ = 0.0, pooled_sum_ = 0.0;
-  std::size_t counted_ = 0, samples_ = 0;
+  std::size_t counted_ = 0, samples_ = 0, walked_ = 0;
   std::vector<double> local_;
 };
 

@@ -120,7 +120,11 @@ void MsdmTracker::full_evaluation() {
     }
   }
   res_.samples = 0;
-  for (int v = 0; v < nv; ++v) res_.samples += m.terms[v].samples;
+  walked_ = 0;
+  for (int v = 0; v < nv; ++v) {
+    res_.samples += m.terms[v].samples;
+    walked_ += m.counted(v) ? 1 : 0;
+  }
   m.sum_l.resize(nv);
   m.sum_c.resize(nv);
   m.sum_s.resize(nv);
@@ -219,6 +223,7 @@ void MsdmTracker::update(const SurfaceEdit& edit, const std::vector<int>& faces)
   for (const Vec3& p : edit.old_positions) m.centre_grid.for_each_near(p, m.rw * kQueryReach, centres, add_w);
 
   const int nw = int(w_list.size());
+  walked_ = std::size_t(nw);
   for (int v : w_list)
     if (j.open) j.terms.emplace_back(v, m.terms[v], res_.local[v]);
   std::size_t old_samples = 0, new_samples = 0;

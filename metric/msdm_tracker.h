@@ -35,6 +35,9 @@ class MsdmTracker {
   double value() const { return res_.value; }
   /// Current moments, local values (per reference vertex), windows, samples.
   const MsdmResult& result() const { return res_; }
+  /// Windows the last update recomputed; every counted one after a full
+  /// evaluation.
+  std::size_t walked() const { return walked_; }
 
  private:
   void full_evaluation();
@@ -42,6 +45,7 @@ class MsdmTracker {
   struct Impl;
   std::unique_ptr<Impl> impl_;
   MsdmResult res_;
+  std::size_t walked_ = 0;
 };
 
 }  // namespace msdm

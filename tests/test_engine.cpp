@@ -107,8 +107,8 @@ std::vector<int> random_move(Mesh& mesh, std::mt19937& rng, double amplitude) {
 /// 1,000+ random edits (collapses and moves, mixed), compared with a
 /// from-scratch evaluation after every batch; every 10th collapse is first
 /// asked as a what-if, which must predict the committed score and leave the
-/// state as it was.
-void random_edits(const Mesh& reference, Mesh working, int edits, int batch, double amplitude, unsigned seed,
+/// state as it was. Returns the windows an edit walked, on average.
+double random_edits(const Mesh& reference, Mesh working, int edits, int batch, double amplitude, unsigned seed,
                   Msdm2Sides sides = Msdm2Sides::forward, bool use_msdm = false) {
   Msdm2Options opt;
   opt.threads = 2;
@@ -124,6 +124,7 @@ void random_edits(const Mesh& reference, Mesh working, int edits, int batch, dou
   check("initial state");
   std::mt19937 rng(seed);
   int collapses = 0, moves = 0, what_ifs = 0;
+  double walked = 0.0;
   for (int e = 1; e <= edits; ++e) {
     if (rng() % 3 != 0) {
       const Mesh::HalfedgeHandle h = random_collapse(working, rng);
@@ -136,15 +137,18 @@ void random_edits(const Mesh& reference, Mesh working, int edits, int batch, dou
         CHECK(after_trial.pooled_sum == before.pooled_sum);
         if (sides != Msdm2Sides::forward && !use_msdm) CHECK(after_trial.backward == before.backward);
         engine.collapse(h);
+        walked += double(engine.walked());
         CHECK(std::fabs(predicted.value - engine.value()) <= 1e-12);
         CHECK(predicted.counted == engine.score().counted);
         ++what_ifs;
       } else {
         engine.collapse(h);
+        walked += double(engine.walked());
       }
       ++collapses;
     } else {
       engine.moved(random_move(working, rng, amplitude));
+      walked += double(engine.walked());
       ++moves;
     }
     if (e % batch == 0) check("after a batch of edits");
@@ -152,6 +156,7 @@ void random_edits(const Mesh& reference, Mesh working, int edits, int batch, dou
   check("final state");
   MESSAGE("edits: " << collapses << " collapses (" << what_ifs << " what-ifs), " << moves << " moves");
   CHECK(collapses + moves >= edits * 9 / 10);
+  return walked / std::max(1, collapses + moves);
 }
 
 }  // namespace
@@ -192,6 +197,27 @@ TEST_CASE("engine: 1,000 random edits on a real mesh equal from-scratch evaluati
   const Mesh reference = load_mesh(test::shared_data("mepp2/cow.off"));
   // Start from the reference itself (as decimation does), edits then move it away.
   random_edits(reference, reference, 1000, 100, 0.002, 7);
+}
+
+TEST_CASE("engine: vertices piled at one point: exact, and an edit walks the windows it reaches along the surface") {
+  // A writer that left a quarter of the vertices at one point: each keeps its
+  // ring, so its faces are spikes to the rest of the surface, and the piled
+  // vertices are within any radius of one another without being joined. An
+  // edit next to one of them recomputes the curvatures of the whole pile
+  // (their regions are within the radius, SPEC curvature) and may walk the
+  // pile's windows, but changes none of the curvatures: the windows of the
+  // piled vertices' neighbours, all over the surface, stay as they were
+  // (2,138 windows per edit when every recomputed curvature counted as
+  // changed, 649 since).
+  const Mesh sphere = test::make_sphere(1.0, 4);  // 2,562 vertices
+  Mesh piled = sphere;
+  const Mesh::Point apex = piled.point(Mesh::VertexHandle(0));
+  int pile = 1;
+  for (int v = 4; v < int(piled.n_vertices()); v += 4, ++pile) piled.set_point(Mesh::VertexHandle(v), apex);
+  const double sound = random_edits(sphere, sphere, 300, 50, 0.004, 29);
+  const double walked = random_edits(piled, piled, 300, 50, 0.004, 29);
+  MESSAGE("windows walked per edit: " << sound << " on the sphere, " << walked << " with a pile of " << pile);
+  CHECK(walked < 2.0 * sound + pile);
 }
 
 TEST_CASE("engine: updates large enough to run as a thread team equal from-scratch evaluations") {
