@@ -11,59 +11,6 @@ namespace {
 
 Vec3 to_vec(const Mesh::Point& p) { return Vec3(p[0], p[1], p[2]); }
 
-/// The ring of vertex p as it will be once halfedge v0 -> v1 has collapsed,
-/// from the faces around it before the collapse (v0 read as v1, the two faces
-/// of the edge gone). The same targets and betas as append_ring() on the
-/// collapsed mesh, possibly in another order.
-void collapsed_ring(const Mesh& mesh, int p, int v0, int v1, Mesh::FaceHandle fl, Mesh::FaceHandle fr,
-                    const std::vector<Vec3>& points, std::vector<int>& targets, std::vector<double>& betas) {
-  struct Side {
-    int q;
-    Vec3 left, right;  // normals of the faces of p -> q and q -> p
-    bool has_left, has_right;
-  };
-  Side sides[64];
-  int n = 0;
-  std::vector<Side> overflow;
-  auto side_of = [&](int q) -> Side& {
-    for (int i = 0; i < n; ++i)
-      if (sides[i].q == q) return sides[i];
-    if (n < 64) {
-      sides[n] = {q, Vec3::Zero(), Vec3::Zero(), false, false};
-      return sides[n++];
-    }
-    for (Side& s : overflow)
-      if (s.q == q) return s;
-    overflow.push_back({q, Vec3::Zero(), Vec3::Zero(), false, false});
-    return overflow.back();
-  };
-  auto visit_faces = [&](int around) {
-    for (auto f : mesh.vf_range(Mesh::VertexHandle(around))) {
-      if (f == fl || f == fr) continue;
-      int t[3], k = 0;
-      for (auto v : mesh.fv_range(f)) t[k++] = v.idx() == v0 ? v1 : v.idx();
-      const Vec3 normal = triangle_normal(points[t[0]], points[t[1]], points[t[2]]);
-      for (int i = 0; i < 3; ++i) {
-        if (t[i] != p) continue;
-        Side& next = side_of(t[(i + 1) % 3]);
-        next.left = normal;
-        next.has_left = true;
-        Side& prev = side_of(t[(i + 2) % 3]);
-        prev.right = normal;
-        prev.has_right = true;
-      }
-    }
-  };
-  visit_faces(p);
-  if (p == v1) visit_faces(v0);
-  auto emit = [&](const Side& s) {
-    targets.push_back(s.q);
-    betas.push_back(s.has_left && s.has_right ? edge_beta(s.right, s.left, points[s.q] - points[p]) : 0.0);
-  };
-  for (int i = 0; i < n; ++i) emit(sides[i]);
-  for (const Side& s : overflow) emit(s);
-}
-
 }  // namespace
 
 namespace {
@@ -327,7 +274,7 @@ Msdm2Score Msdm2Engine::score_after_collapse(Mesh::HalfedgeHandle h) {
   for (int v : affected_) {
     targets_.clear();
     betas_.clear();
-    collapsed_ring(mesh_, v, v0_, v1_, fl, fr, d_.points, targets_, betas_);
+    collapsed_ring(mesh_, h, Mesh::VertexHandle(v), d_.points, targets_, betas_);
     d_.adj_begin[v] = int(d_.adj_target.size());  // appended: the old ring stays intact for the restore
     d_.adj_target.insert(d_.adj_target.end(), targets_.begin(), targets_.end());
     d_.adj_beta.insert(d_.adj_beta.end(), betas_.begin(), betas_.end());

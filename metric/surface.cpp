@@ -107,6 +107,72 @@ void append_ring(const Mesh& mesh, Mesh::VertexHandle v, const std::vector<Vec3>
   }
 }
 
+void collapsed_ring(const Mesh& mesh, Mesh::HalfedgeHandle h, Mesh::VertexHandle p, const std::vector<Vec3>& points,
+                    std::vector<int>& targets, std::vector<double>& betas) {
+  const Mesh::HalfedgeHandle o = mesh.opposite_halfedge_handle(h);
+  const int v0 = mesh.from_vertex_handle(h).idx(), v1 = mesh.to_vertex_handle(h).idx(), c = p.idx();
+  const Mesh::FaceHandle fl = mesh.face_handle(h), fr = mesh.face_handle(o);
+  const int vl = fl.is_valid() ? mesh.to_vertex_handle(mesh.next_halfedge_handle(h)).idx() : -1;
+  const int vr = fr.is_valid() ? mesh.to_vertex_handle(mesh.next_halfedge_handle(o)).idx() : -1;
+  // The faces around p after the collapse, in their own vertex order (a
+  // face's first vertex does not change), v0 read as v1.
+  struct Tri {
+    int t[3];
+  };
+  static thread_local std::vector<Tri> tris;
+  tris.clear();
+  auto gather = [&](int around) {
+    for (auto f : mesh.vf_range(Mesh::VertexHandle(around))) {
+      if (f == fl || f == fr) continue;
+      Tri tr;
+      int k = 0;
+      for (auto v : mesh.fv_range(f)) tr.t[k++] = v.idx() == v0 ? v1 : v.idx();
+      tris.push_back(tr);
+    }
+  };
+  gather(c);
+  if (c == v1) gather(v0);
+  // The face holding the directed edge a -> b, and its third corner.
+  auto face_of = [&](int a, int b, int& third) -> const Tri* {
+    for (const Tri& tr : tris)
+      for (int i = 0; i < 3; ++i)
+        if (tr.t[i] == a && tr.t[(i + 1) % 3] == b) {
+          third = tr.t[(i + 2) % 3];
+          return &tr;
+        }
+    return nullptr;
+  };
+  // The target of p's boundary halfedge (no face on it), or -1.
+  auto boundary_target = [&]() {
+    int third = 0;
+    for (const Tri& tr : tris)
+      for (int i = 0; i < 3; ++i)
+        if (tr.t[i] == c && !face_of(c, tr.t[(i + 2) % 3], third)) return tr.t[(i + 2) % 3];
+    return -1;
+  };
+  int start;
+  if (c == v1 || c == vl || c == vr) {
+    start = boundary_target();
+    if (start < 0) start = c == v1 ? vr : v1;
+  } else {
+    start = mesh.to_vertex_handle(mesh.halfedge_handle(p)).idx();
+    if (start == v0) start = v1;
+  }
+  auto normal = [&](const Tri& tr) { return triangle_normal(points[tr.t[0]], points[tr.t[1]], points[tr.t[2]]); };
+  // OpenMesh's outgoing circulator turns clockwise: from p -> q to the next
+  // halfedge of q -> p's face; past a boundary, p's boundary halfedge.
+  int q = start;
+  for (std::size_t step = 0; step <= 2 * tris.size() + 1; ++step) {
+    int next = -1, third = 0;
+    const Tri* f1 = face_of(q, c, next);   // face of q -> p
+    const Tri* f2 = face_of(c, q, third);  // face of p -> q
+    targets.push_back(q);
+    betas.push_back(f1 && f2 ? edge_beta(normal(*f1), normal(*f2), points[q] - points[c]) : 0.0);
+    if (!f1) next = boundary_target();
+    if (next < 0 || next == start) return;
+    q = next;
+  }
+}
 
 std::string coordinate_range_problem(const BoundingBox& box) {
   const double largest = std::max(box.min.cwiseAbs().maxCoeff(), box.max.cwiseAbs().maxCoeff());

@@ -138,6 +138,17 @@ void append_ring(const Mesh& mesh, Mesh::VertexHandle v, const std::vector<Vec3>
                  std::vector<int>& targets, std::vector<double>& betas,
                  const std::vector<Vec3>* face_normals = nullptr);
 
+/// What append_ring() will give for vertex p once `mesh.collapse(h)` has run
+/// (h's from-vertex into its to-vertex), read from the mesh before it: the
+/// same targets and betas in the same order, which OpenMesh's collapse sets
+/// (its to-vertex and the two opposite corners start at their boundary
+/// halfedge, else at the to-vertex's halfedge to the right corner and the
+/// corners' halfedges to the to-vertex; the others keep theirs), and which
+/// the window walks follow (SPEC's tie rules go by that order). Requires
+/// mesh.is_collapse_ok(h).
+void collapsed_ring(const Mesh& mesh, Mesh::HalfedgeHandle h, Mesh::VertexHandle p, const std::vector<Vec3>& points,
+                    std::vector<int>& targets, std::vector<double>& betas);
+
 /// Unit normal of triangle (a, b, c), or the zero vector when it has no area
 /// (a degenerate triangle must not produce NaN: SPEC, "Common ground").
 Vec3 triangle_normal(const Vec3& a, const Vec3& b, const Vec3& c);

@@ -161,6 +161,49 @@ double random_edits(const Mesh& reference, Mesh working, int edits, int batch, d
 
 }  // namespace
 
+/// Random legal collapses of `mesh`, each first predicted by collapsed_ring()
+/// for its to-vertex and every neighbour of its from-vertex, then made, and
+/// the prediction compared with append_ring() on the collapsed mesh: the same
+/// targets in the same order and the same betas, bit for bit. Returns the
+/// collapses made.
+int check_collapsed_rings(Mesh mesh, int collapses, unsigned seed) {
+  std::vector<Vec3> points;
+  for (auto v : mesh.vertices()) points.push_back(Vec3(mesh.point(v)[0], mesh.point(v)[1], mesh.point(v)[2]));
+  std::mt19937 rng(seed);
+  int made = 0, mismatched = 0;
+  for (int c = 0; c < collapses; ++c) {
+    const Mesh::HalfedgeHandle h = random_collapse(mesh, rng);
+    if (!h.is_valid()) break;
+    const Mesh::VertexHandle v0 = mesh.from_vertex_handle(h), v1 = mesh.to_vertex_handle(h);
+    std::vector<Mesh::VertexHandle> affected{v1};
+    for (auto q : mesh.vv_range(v0))
+      if (q != v1) affected.push_back(q);
+    std::vector<std::vector<int>> targets(affected.size());
+    std::vector<std::vector<double>> betas(affected.size());
+    for (std::size_t i = 0; i < affected.size(); ++i) collapsed_ring(mesh, h, affected[i], points, targets[i], betas[i]);
+    mesh.collapse(h);
+    ++made;
+    for (std::size_t i = 0; i < affected.size(); ++i) {
+      std::vector<int> t;
+      std::vector<double> b;
+      append_ring(mesh, affected[i], points, t, b);
+      if (t != targets[i] || b != betas[i]) ++mismatched;
+    }
+  }
+  CHECK(mismatched == 0);
+  return made;
+}
+
+TEST_CASE("engine: a what-if's rings are the rings OpenMesh's collapse leaves, in its order") {
+  // The order matters: windows are walked in ring order, and SPEC's tie
+  // rules (MSDM's nearest neighbours, eq. 11) go by the walk's order.
+  CHECK(check_collapsed_rings(test::make_sphere(1.0, 3), 500, 3) == 500);
+  CHECK(check_collapsed_rings(test::make_plane(1.0, 20), 300, 5) == 300);  // boundaries
+  CHECK(check_collapsed_rings(test::make_cylinder(0.3, 1.0, 24, 12), 200, 7) == 200);  // two boundary loops
+  if (test::require_shared("rings after collapses on the cow"))
+    CHECK(check_collapsed_rings(load_mesh(test::shared_data("mepp2/cow.off")), 2000, 9) == 2000);
+}
+
 TEST_CASE("engine: a fresh engine equals the one-shot evaluation") {
   const Mesh reference = test::make_sphere(1.0, 3);
   Mesh working = test::add_noise(reference, 0.01, 3);
