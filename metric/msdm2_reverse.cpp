@@ -39,7 +39,7 @@ struct Msdm2ReverseTracker::Impl {
   std::vector<int> projected, moved, list_k, list_q, list_c, list_read, list_w, list_blocks, touched;
   std::vector<char> is_moved;  // per vertex of R: its projection moved in this update
   std::vector<double> new_k;
-  std::vector<Vec3> sources;
+  SurfaceReach r_reach, d_reach;  // radius queries on R (windows) and on D (curvature regions)
 
   struct Journal {
     bool open = false;
@@ -150,8 +150,6 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
     m.is_moved[q] = 1;
   }
 
-  std::vector<Vec3>& sources = m.sources;
-  edit_sources(edit, d.points, sources);
   UniqueList& du = m.d_unique;
   UniqueList& ru = m.r_unique;
 
@@ -159,7 +157,11 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
     // D's curvature regions that reach a changed vertex or ring (within h).
     std::vector<int>& k_list = m.list_k;
     du.start(d.vertex_count(), k_list);
-    for (const Vec3& p : sources) du.add_near(m.d_grid.grid(), p, m.h[s] * kQueryReach, d.points);
+    const VertexGrid& d_grid = m.d_grid.grid();
+    const double h = m.h[s] * kQueryReach;
+    for (int v : edit.moved) m.d_reach.add_near(d_grid, d, v, h, du);
+    for (int v : edit.rewired) m.d_reach.add_near(d_grid, d, v, h, du);
+    for (const Vec3& p : edit.old_positions) m.d_reach.add_near_old(d_grid, p, h, d.points, du);
     curvature_of(d, k_list, m.h[s], m.maxdim, m.threads, m.curvature_scratch, m.new_k);
     const int nk = int(k_list.size());
 
@@ -196,7 +198,7 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
       for (int k = r.adj_begin[q]; k < r.adj_end[q]; ++k) ru.add(r.adj_target[k]);
     std::vector<int>& w_list = m.list_w;
     ru.start(r.vertex_count(), w_list);
-    for (int q : read) ru.add_near(m.r_grid, r.points[q], m.rw[s] * kQueryReach, r.points);
+    for (int q : read) m.r_reach.add_near(m.r_grid, r, q, m.rw[s] * kQueryReach, ru);
     for (int v : w_list) win.mark(v, s);
   }
   for (int q : moved) m.is_moved[q] = 0;

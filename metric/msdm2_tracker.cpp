@@ -37,7 +37,7 @@ struct Msdm2Tracker::Impl {
   UniqueList unique;
   std::vector<int> list_k, list_c, list_w, list_blocks, touched;
   std::vector<double> new_k;
-  std::vector<Vec3> query_points;
+  SurfaceReach reach;
 
   // Trial journal: old values of everything update() overwrote (the windows
   // keep their own).
@@ -186,18 +186,20 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
     for (int s = 0; s < m.scales; ++s) win.set_curvature(v, s, 1, m.matched(s, v, sp.point, sp.face, m.kr));
   }
 
-  // Points whose data or ring changed, where they are now and where they were.
-  std::vector<Vec3>& sources = m.query_points;
-  edit_sources(edit, d.points, sources);
   UniqueList& u = m.unique;
+  SurfaceReach& near = m.reach;
   const VertexGrid& grid = m.grid.grid();
 
   for (int s = 0; s < m.scales; ++s) {
     // Curvature regions that reach a changed vertex or ring (SPEC curvature:
-    // the region of v lies within h of v).
+    // the region of v lies within h of v), from where they are and where
+    // they were.
     std::vector<int>& k_list = m.list_k;
     u.start(d.vertex_count(), k_list);
-    for (const Vec3& p : sources) u.add_near(grid, p, m.h[s] * kQueryReach, d.points);
+    const double h = m.h[s] * kQueryReach;
+    for (int v : edit.moved) near.add_near(grid, d, v, h, u);
+    for (int v : edit.rewired) near.add_near(grid, d, v, h, u);
+    for (const Vec3& p : edit.old_positions) near.add_near_old(grid, p, h, d.points, u);
     curvature_of(d, k_list, m.h[s], maxdim_, m.threads, m.curvature_scratch, m.new_k);
     // Only curvatures that changed make their windows change: the others
     // leave the list (a region that reaches an edit only through the grid's
@@ -227,10 +229,10 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
     std::vector<int>& w_list = m.list_w;
     u.start(d.vertex_count(), w_list);
     const double reach = m.rw[s] * kQueryReach;
-    for (int v : c_list) u.add_near(grid, d.points[v], reach, d.points);
-    for (const Vec3& p : edit.old_positions) u.add_near(grid, p, reach, d.points);
+    for (int v : c_list) near.add_near(grid, d, v, reach, u);
+    for (const Vec3& p : edit.old_positions) near.add_near_old(grid, p, reach, d.points, u);
     for (int v : edit.removed) {
-      u.add_near(grid, d.points[v], reach, d.points);
+      near.add_near_old(grid, d.points[v], reach, d.points, u);
       u.add(v);  // no longer in the grid: its window goes (isolated now)
     }
     for (int v : w_list) win.mark(v, s);

@@ -36,7 +36,7 @@ struct MsdmTracker::Impl {
   UniqueList x_unique, y_unique;
   std::vector<int> projected, list_k, list_u, list_w, blocks;
   std::vector<double> new_k;
-  std::vector<Vec3> sources;
+  SurfaceReach y_reach;  // radius queries on y (curvature regions)
 
   struct Journal {
     bool open = false, full = false;
@@ -175,14 +175,17 @@ void MsdmTracker::update(const SurfaceEdit& edit, const std::vector<int>& faces)
     if (j.open) j.centre_moved.push_back(v);
   }
 
-  // y's curvature regions that reach a changed vertex or ring (within rc).
-  std::vector<Vec3>& sources = m.sources;
-  edit_sources(edit, y.points, sources);
+  // y's curvature regions that reach a changed vertex or ring (within rc),
+  // from where they are and where they were.
   UniqueList& yu = m.y_unique;
   UniqueList& xu = m.x_unique;
   std::vector<int>& k_list = m.list_k;
   yu.start(y.vertex_count(), k_list);
-  for (const Vec3& p : sources) yu.add_near(m.y_grid.grid(), p, m.rc * kQueryReach, y.points);
+  const VertexGrid& y_grid = m.y_grid.grid();
+  const double rc = m.rc * kQueryReach;
+  for (int u : edit.moved) m.y_reach.add_near(y_grid, y, u, rc, yu);
+  for (int u : edit.rewired) m.y_reach.add_near(y_grid, y, u, rc, yu);
+  for (const Vec3& p : edit.old_positions) m.y_reach.add_near_old(y_grid, p, rc, y.points, yu);
   curvature_of(y, k_list, m.rc, m.maxdim, m.threads, m.curvature_scratch, m.new_k);
   const int nk = int(k_list.size());
 

@@ -59,14 +59,77 @@ class UniqueList {
   std::vector<int>* out_ = nullptr;
 };
 
-/// The points an edit changed around: moved vertices where they are and
-/// where they were, and the vertices whose ring changed.
-inline void edit_sources(const SurfaceEdit& edit, const std::vector<Vec3>& points, std::vector<Vec3>& out) {
-  out.clear();
-  for (int v : edit.moved) out.push_back(points[v]);
-  for (int v : edit.rewired) out.push_back(points[v]);
-  for (const Vec3& p : edit.old_positions) out.push_back(p);
-}
+/// Grid queries that would test more vertices than this (cells where
+/// hundreds of vertices are piled, or a fine sound mesh) first try to follow
+/// the surface (SurfaceReach).
+constexpr std::size_t kCrowdedQuery = 256;
+
+/// The radius queries of the incremental trackers from a vertex: which
+/// curvature regions (SPEC curvature) or windows (SPEC MSDM2 step 2) of
+/// radius r can visit vertex v. Both are floods from their centre c through
+/// vertices within r of c, so one that visits v reaches it along vertices
+/// within r of c, hence within 2r of v: c is within r of v, and a flood from
+/// v through vertices within 2r of v reaches it. Where the grid's cells
+/// around v are crowded, that flood is tried first, and kept when it visits
+/// fewer vertices than an eighth of the grid's candidates: then the list
+/// holds the connected centres only. A pile of vertices at one point (a
+/// writer that left them at the origin), each joined to the rest of the
+/// surface by long edges, is so one query's few connected vertices instead
+/// of the pile; on a sound surface the flood would visit more than the grid
+/// tests, gives up and the grid answers.
+class SurfaceReach {
+ public:
+  /// Adds to `u` the vertices of `grid` within `radius` of s.points[v], or
+  /// (crowded) those of them a flood from v reaches.
+  void add_near(const VertexGrid& grid, const Surface& s, int v, double radius, UniqueList& u) {
+    const Vec3& p = s.points[v];
+    const std::size_t candidates = grid.candidates(p, radius);
+    if (candidates <= kCrowdedQuery || !flood(s, v, 2.0 * radius, candidates / 8)) {
+      u.add_near(grid, p, radius, s.points);
+      return;
+    }
+    const double r2 = radius * radius;
+    for (int q : visited_)
+      if ((s.points[q] - p).squaredNorm() <= r2 && grid.contains(q)) u.add(q);
+  }
+  /// Adds to `u` the vertices of `grid` within `radius` of p, a point an
+  /// edit took a vertex from (its old position, or a removed vertex's);
+  /// nothing where crowded. The caller also queries from every vertex the
+  /// edit moved or rewired, and from every neighbour of those (see
+  /// SurfaceEdit: a moved vertex's neighbours are rewired): a region that
+  /// visited p reached it through one of them, which stayed in place, joined
+  /// to the region's centre by the same vertices.
+  void add_near_old(const VertexGrid& grid, const Vec3& p, double radius, const std::vector<Vec3>& points,
+                    UniqueList& u) const {
+    if (grid.candidates(p, radius) <= kCrowdedQuery) u.add_near(grid, p, radius, points);
+  }
+
+ private:
+  /// Floods from v through vertices within `reach` of it into visited_;
+  /// false as soon as it visits more than `budget`.
+  bool flood(const Surface& s, int v, double reach, std::size_t budget) {
+    if (stamp_.size() != s.points.size()) stamp_.assign(s.points.size(), 0u), id_ = 0;
+    if (++id_ == 0) std::fill(stamp_.begin(), stamp_.end(), 0u), id_ = 1;
+    const Vec3& p = s.points[v];
+    const double reach2 = reach * reach;
+    visited_.assign(1, v);
+    stamp_[v] = id_;
+    for (std::size_t i = 0; i < visited_.size(); ++i) {
+      const int q = visited_[i];
+      for (int k = s.adj_begin[q]; k < s.adj_end[q]; ++k) {
+        const int t = s.adj_target[k];
+        if (stamp_[t] == id_ || (s.points[t] - p).squaredNorm() > reach2) continue;
+        stamp_[t] = id_;
+        if (visited_.size() >= budget) return false;
+        visited_.push_back(t);
+      }
+    }
+    return true;
+  }
+  std::vector<std::uint32_t> stamp_;
+  std::uint32_t id_ = 0;
+  std::vector<int> visited_;
+};
 
 /// The SPEC curvature scalar k (radius r) of every vertex of `list` on s,
 /// into out[i]; on the calling thread for small lists (waking a team costs

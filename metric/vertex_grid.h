@@ -35,6 +35,7 @@ class VertexGrid {
     }
     inv_cell_ = 1.0 / c;
     head_.assign(std::size_t(dims_[0]) * dims_[1] * dims_[2], -1);
+    count_.assign(head_.size(), 0);
     next_.assign(points.size(), -1);
     prev_.assign(points.size(), -1);
     cell_.assign(points.size(), -1);
@@ -48,6 +49,7 @@ class VertexGrid {
     next_[v] = head_[c];
     if (head_[c] >= 0) prev_[head_[c]] = v;
     head_[c] = v;
+    ++count_[c];
   }
   void erase(int v) {
     const int c = cell_[v];
@@ -55,16 +57,14 @@ class VertexGrid {
     if (prev_[v] >= 0) next_[prev_[v]] = next_[v];
     else head_[c] = next_[v];
     if (next_[v] >= 0) prev_[next_[v]] = prev_[v];
+    --count_[c];
     cell_[v] = next_[v] = prev_[v] = -1;
   }
   bool contains(int v) const { return cell_[v] >= 0; }
   template <class F>
   void for_each_near(const Vec3& centre, double radius, const std::vector<Vec3>& points, F&& f) const {
     int lo[3], hi[3];
-    for (int k = 0; k < 3; ++k) {
-      lo[k] = clamp_index(k, (centre[k] - radius - origin_[k]) * inv_cell_);
-      hi[k] = clamp_index(k, (centre[k] + radius - origin_[k]) * inv_cell_);
-    }
+    cells_of(centre, radius, lo, hi);
     const double r2 = radius * radius;
     for (int z = lo[2]; z <= hi[2]; ++z)
       for (int y = lo[1]; y <= hi[1]; ++y)
@@ -73,7 +73,25 @@ class VertexGrid {
             if ((points[v] - centre).squaredNorm() <= r2) f(v);
   }
 
+  /// How many vertices for_each_near(centre, radius) would test: those of
+  /// the cells its box overlaps.
+  std::size_t candidates(const Vec3& centre, double radius) const {
+    int lo[3], hi[3];
+    cells_of(centre, radius, lo, hi);
+    std::size_t n = 0;
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int x = lo[0]; x <= hi[0]; ++x) n += std::size_t(count_[(std::size_t(z) * dims_[1] + y) * dims_[0] + x]);
+    return n;
+  }
+
  private:
+  void cells_of(const Vec3& centre, double radius, int lo[3], int hi[3]) const {
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = clamp_index(k, (centre[k] - radius - origin_[k]) * inv_cell_);
+      hi[k] = clamp_index(k, (centre[k] + radius - origin_[k]) * inv_cell_);
+    }
+  }
   int clamp_index(int k, double t) const {
     if (!(t > 0.0)) return 0;
     if (t >= dims_[k] - 1) return dims_[k] - 1;
@@ -89,6 +107,7 @@ class VertexGrid {
   double inv_cell_ = 1.0;
   int dims_[3] = {1, 1, 1};
   std::vector<int> head_, next_, prev_, cell_;
+  std::vector<int> count_;  // vertices per cell
 };
 
 }  // namespace msdm

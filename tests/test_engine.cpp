@@ -246,12 +246,11 @@ TEST_CASE("engine: vertices piled at one point: exact, and an edit walks the win
   // A writer that left a quarter of the vertices at one point: each keeps its
   // ring, so its faces are spikes to the rest of the surface, and the piled
   // vertices are within any radius of one another without being joined. An
-  // edit next to one of them recomputes the curvatures of the whole pile
-  // (their regions are within the radius, SPEC curvature) and may walk the
-  // pile's windows, but changes none of the curvatures: the windows of the
-  // piled vertices' neighbours, all over the surface, stay as they were
-  // (2,138 windows per edit when every recomputed curvature counted as
-  // changed, 649 since).
+  // edit beside one of them must not recompute the pile's curvatures and
+  // windows, nor, through them, the windows of their neighbours all over the
+  // surface: 2,138 windows per edit when every recomputed curvature counted
+  // as changed, 649 with the unchanged ones left out, 48 once the crowded
+  // radius queries follow the surface (SurfaceReach); the sphere itself 45.
   const Mesh sphere = test::make_sphere(1.0, 4);  // 2,562 vertices
   Mesh piled = sphere;
   const Mesh::Point apex = piled.point(Mesh::VertexHandle(0));
@@ -260,7 +259,12 @@ TEST_CASE("engine: vertices piled at one point: exact, and an edit walks the win
   const double sound = random_edits(sphere, sphere, 300, 50, 0.004, 29);
   const double walked = random_edits(piled, piled, 300, 50, 0.004, 29);
   MESSAGE("windows walked per edit: " << sound << " on the sphere, " << walked << " with a pile of " << pile);
-  CHECK(walked < 2.0 * sound + pile);
+  CHECK(walked < 1.5 * sound);
+  // The other trackers' crowded queries (R's windows and D's curvature
+  // regions backward, MSDM's curvature regions), exact against scratch.
+  random_edits(piled, piled, 200, 50, 0.004, 31, Msdm2Sides::symmetric);
+  random_edits(piled, test::add_noise(piled, 0.003, 7), 200, 50, 0.004, 37, Msdm2Sides::backward);
+  random_edits(piled, piled, 200, 50, 0.004, 41, Msdm2Sides::forward, true);  // MSDM
 }
 
 TEST_CASE("engine: updates large enough to run as a thread team equal from-scratch evaluations") {
