@@ -5,6 +5,10 @@
 // into OUT (the cache's degenerate/ folder by default), runs
 // `msdm compare MESH COPY --metric all --symmetric --json` on each, and prints
 // a markdown table: the tool's metric time, its peak memory, and the values.
+// With --simplify R it runs `msdm simplify COPY OUT --target-ratio R --json`
+// instead (OUT beside the copy, STEM_simplified.off): the decimation's time,
+// its peak memory, the vertices kept and the score (the trackers' radius
+// queries see every piled vertex as near every other).
 //
 //   collapse30, collapse90  30 % / 90 % of the vertices (a fixed draw) moved
 //                           onto the position of one vertex: their faces become
@@ -16,8 +20,11 @@
 //   bits2                   coordinates quantized to 2 bits (`msdm quantize`'s
 //                           rounding): faces collapsed onto a few points and
 //                           segments
+//   none                    the mesh itself, unchanged (what the others cost
+//                           against it)
 //
-//   bench_degenerate [--cache DIR] [--data DIR] [--out DIR] [--msdm TOOL] [--timeout S] [--copies A,B,..] MESH...
+//   bench_degenerate [--cache DIR] [--data DIR] [--out DIR] [--msdm TOOL] [--timeout S] [--copies A,B,..]
+//                    [--simplify R] MESH...
 //   MESH: cow | bimba | armadillo | dragon-res2 | dragon-res3 | dragon-res4 | dragon-vrip | a path
 #include "algorithms/quantize.h"
 #include "metric/mesh_io.h"
@@ -39,7 +46,7 @@ namespace {
 [[noreturn]] void usage(const std::string& why) {
   std::cerr << "bench_degenerate: " << why << "\n"
             << "usage: bench_degenerate [--cache DIR] [--data DIR] [--out DIR] [--msdm TOOL] [--timeout S] "
-               "[--copies collapse30,collapse90,flat,line,bits2] MESH...\n";
+               "[--copies none,collapse30,collapse90,flat,line,bits2] [--simplify R] MESH...\n";
   std::exit(2);
 }
 
@@ -71,7 +78,7 @@ void degrade(Mesh& mesh, const std::string& kind) {
       if (u(rng) < 0.9) mesh.set_point(v, Mesh::Point(mesh.point(v)[0], 0.0, 0.0));
   } else if (kind == "bits2") {
     quantize_positions(mesh, 2);
-  } else {
+  } else if (kind != "none") {
     usage("unknown copy '" + kind + "'");
   }
 }
@@ -80,7 +87,7 @@ void degrade(Mesh& mesh, const std::string& kind) {
 
 int main(int argc, char** argv) {
   std::string cache = bench::default_cache(MSDM_BENCH_DEFAULT_CACHE), data = MSDM_BENCH_SHARED_DATA, out, tool = MSDM_BENCH_TOOL;
-  double timeout = 900.0;
+  double timeout = 900.0, simplify = 0.0;
   std::vector<std::string> copies = {"collapse30", "collapse90", "flat", "line", "bits2"};
   std::vector<std::string> meshes;
   bench::for_each_arg(
@@ -91,6 +98,10 @@ int main(int argc, char** argv) {
         else if (arg == "--out") out = value();
         else if (arg == "--msdm") tool = value();
         else if (arg == "--timeout") timeout = std::stod(value());
+        else if (arg == "--simplify") {
+          simplify = std::stod(value());
+          if (!(simplify > 0.0 && simplify < 1.0)) usage("--simplify takes a ratio in (0, 1)");
+        }
         else if (arg == "--copies") {
           copies.clear();
           std::stringstream list(value());
@@ -103,8 +114,12 @@ int main(int argc, char** argv) {
   if (out.empty()) out = cache + "/degenerate";
   std::filesystem::create_directories(out);
   std::vector<std::string> problems;
-  std::cout << "| mesh | copy | vertices | metric time (s) | peak RSS (MiB) | MSDM2 sym. | MSDM sym. | Hausdorff RMS sym. |\n"
-            << "|---|---|---:|---:|---:|---:|---:|---:|\n";
+  if (simplify > 0.0)
+    std::cout << "| mesh | copy | vertices | simplify time (s) | peak RSS (MiB) | vertices kept | MSDM2 |\n"
+              << "|---|---|---:|---:|---:|---:|---:|\n";
+  else
+    std::cout << "| mesh | copy | vertices | metric time (s) | peak RSS (MiB) | MSDM2 sym. | MSDM sym. | Hausdorff RMS sym. |\n"
+              << "|---|---|---:|---:|---:|---:|---:|---:|\n";
   for (const std::string& name : meshes) {
     const std::string path = bench::named_mesh(name, data, cache);
     if (!bench::file_exists(path)) {
@@ -123,14 +138,31 @@ int main(int argc, char** argv) {
         problems.push_back(name + " " + kind + ": " + e.what());
         continue;
       }
-      const std::vector<std::string> cmd = {tool, "compare", path, copy, "--metric", "all", "--symmetric", "--json"};
+      const std::string simplified = out + "/" + bench::stem_of(copy) + "_simplified.off";
+      const std::vector<std::string> cmd =
+          simplify > 0.0 ? std::vector<std::string>{tool, "simplify", copy, simplified, "--target-ratio", fmt(simplify, 6), "--json"}
+                         : std::vector<std::string>{tool, "compare", path, copy, "--metric", "all", "--symmetric", "--json"};
+      const int columns = simplify > 0.0 ? 3 : 4;
       const bench::ProcessResult r = bench::run_process(cmd, out + "/" + bench::stem_of(copy) + ".stderr.txt", timeout);
       std::string row = "| " + name + " | " + kind + " | " + bench::thousands(vertices) + " | ";
+      auto dashes = [&] {
+        std::string d;
+        for (int c = 0; c < columns; ++c) d += " - |";
+        return d;
+      };
       if (r.timed_out) {
-        row += "over " + fmt(timeout) + " (stopped) | - | - | - | - |";
+        row += "over " + fmt(timeout) + " (stopped) |" + dashes();
         problems.push_back(name + " " + kind + ": stopped after " + fmt(timeout) + " s");
       } else if (r.exit_code != 0) {
-        row += "exit " + std::to_string(r.exit_code) + ": " + bench::first_line(r.stderr_text) + " | - | - | - | - |";
+        row += "exit " + std::to_string(r.exit_code) + ": " + bench::first_line(r.stderr_text) + " |" + dashes();
+      } else if (simplify > 0.0) {
+        // The tool's JSON has no memory figure for simplify: the child's ru_maxrss.
+        const auto seconds = bench::json_number(r.stdout_text, "seconds");
+        const std::size_t at = r.stdout_text.find("\"vertices\"");
+        const auto kept = at == std::string::npos ? std::nullopt : bench::json_number(r.stdout_text.substr(at), "output");
+        const auto value = bench::json_number(r.stdout_text, "value");
+        row += (seconds ? bench::fixed(*seconds, 2) : "-") + " | " + bench::fixed(r.max_rss_kib / 1024.0, 1) + " | " +
+               (kept ? bench::thousands(std::size_t(*kept)) : "-") + " | " + (value ? fmt(*value) : "-") + " |";
       } else {
         auto number = [&](const std::string& key) {
           const auto v = bench::json_number(r.stdout_text, key);
@@ -142,8 +174,9 @@ int main(int argc, char** argv) {
                " | " + number("msdm2") + " | " + number("msdm") + " | " + number("hausdorff_rms") + " |";
       }
       std::cout << row << "\n" << std::flush;
-      std::cerr << "  " << bench::shell_quote(tool) << " compare " << bench::shell_quote(path) << " "
-                << bench::shell_quote(copy) << " --metric all --symmetric --json\n";
+      std::cerr << " ";
+      for (const std::string& c : cmd) std::cerr << " " << bench::shell_quote(c);
+      std::cerr << "\n";
     }
   }
   return bench::finish(argc, argv, problems);
