@@ -11,10 +11,6 @@ namespace {
 
 Vec3 to_vec(const Mesh::Point& p) { return Vec3(p[0], p[1], p[2]); }
 
-}  // namespace
-
-namespace {
-
 /// Triangles by OpenMesh face index (from_mesh leaves deleted faces out), so
 /// that a collapse rewrites them in place; the order of the live ones, and so
 /// SPEC's tie rule, is that of from_mesh.

@@ -157,11 +157,7 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
     // D's curvature regions that reach a changed vertex or ring (within h).
     std::vector<int>& k_list = m.list_k;
     du.start(d.vertex_count(), k_list);
-    const VertexGrid& d_grid = m.d_grid.grid();
-    const double h = m.h[s] * kQueryReach;
-    for (int v : edit.moved) m.d_reach.add_near(d_grid, d, v, h, du);
-    for (int v : edit.rewired) m.d_reach.add_near(d_grid, d, v, h, du);
-    for (const Vec3& p : edit.old_positions) m.d_reach.add_near_old(d_grid, p, h, d.points, du);
+    m.d_reach.add_near_edit(m.d_grid.grid(), d, edit, m.h[s] * kQueryReach, du);
     curvature_of(d, k_list, m.h[s], m.maxdim, m.threads, m.curvature_scratch, m.new_k);
     const int nk = int(k_list.size());
 

@@ -196,10 +196,7 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
     // they were.
     std::vector<int>& k_list = m.list_k;
     u.start(d.vertex_count(), k_list);
-    const double h = m.h[s] * kQueryReach;
-    for (int v : edit.moved) near.add_near(grid, d, v, h, u);
-    for (int v : edit.rewired) near.add_near(grid, d, v, h, u);
-    for (const Vec3& p : edit.old_positions) near.add_near_old(grid, p, h, d.points, u);
+    near.add_near_edit(grid, d, edit, m.h[s] * kQueryReach, u);
     curvature_of(d, k_list, m.h[s], maxdim_, m.threads, m.curvature_scratch, m.new_k);
     // Only curvatures that changed make their windows change: the others
     // leave the list (a region that reaches an edit only through the grid's

@@ -181,11 +181,7 @@ void MsdmTracker::update(const SurfaceEdit& edit, const std::vector<int>& faces)
   UniqueList& xu = m.x_unique;
   std::vector<int>& k_list = m.list_k;
   yu.start(y.vertex_count(), k_list);
-  const VertexGrid& y_grid = m.y_grid.grid();
-  const double rc = m.rc * kQueryReach;
-  for (int u : edit.moved) m.y_reach.add_near(y_grid, y, u, rc, yu);
-  for (int u : edit.rewired) m.y_reach.add_near(y_grid, y, u, rc, yu);
-  for (const Vec3& p : edit.old_positions) m.y_reach.add_near_old(y_grid, p, rc, y.points, yu);
+  m.y_reach.add_near_edit(m.y_grid.grid(), y, edit, m.rc * kQueryReach, yu);
   curvature_of(y, k_list, m.rc, m.maxdim, m.threads, m.curvature_scratch, m.new_k);
   const int nk = int(k_list.size());
 

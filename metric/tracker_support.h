@@ -92,6 +92,14 @@ class SurfaceReach {
     for (int q : visited_)
       if ((s.points[q] - p).squaredNorm() <= r2 && grid.contains(q)) u.add(q);
   }
+  /// Adds to `u` the centres of the regions of radius `radius` on s that
+  /// can read what `edit` changed: those near its moved and rewired
+  /// vertices, and near the moved vertices' old positions.
+  void add_near_edit(const VertexGrid& grid, const Surface& s, const SurfaceEdit& edit, double radius, UniqueList& u) {
+    for (int v : edit.moved) add_near(grid, s, v, radius, u);
+    for (int v : edit.rewired) add_near(grid, s, v, radius, u);
+    for (const Vec3& p : edit.old_positions) add_near_old(grid, p, radius, s.points, u);
+  }
   /// Adds to `u` the vertices of `grid` within `radius` of p, a point an
   /// edit took a vertex from (its old position, or a removed vertex's);
   /// nothing where crowded. The caller also queries from every vertex the

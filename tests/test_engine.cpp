@@ -159,8 +159,6 @@ double random_edits(const Mesh& reference, Mesh working, int edits, int batch, d
   return walked / std::max(1, collapses + moves);
 }
 
-}  // namespace
-
 /// Random legal collapses of `mesh`, each first predicted by collapsed_ring()
 /// for its to-vertex and every neighbour of its from-vertex, then made, and
 /// the prediction compared with append_ring() on the collapsed mesh: the same
@@ -193,6 +191,8 @@ int check_collapsed_rings(Mesh mesh, int collapses, unsigned seed) {
   CHECK(mismatched == 0);
   return made;
 }
+
+}  // namespace
 
 TEST_CASE("engine: a what-if's rings are the rings OpenMesh's collapse leaves, in its order") {
   // The order matters: windows are walked in ring order, and SPEC's tie
