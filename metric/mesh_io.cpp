@@ -24,6 +24,7 @@
 // soup is freed once the mesh holds it.
 //
 #include "metric/mesh_io.h"
+#include "metric/positions.h"
 #include "metric/surface.h"
 
 #include <CGAL/IO/OBJ.h>
@@ -1498,37 +1499,6 @@ FlatSoup flatten(const std::string& path, Soup&& soup) {
   }
   release(soup.polygons);
   return flat;
-}
-
-/// A point's coordinates' bits, -0 written as +0: equal keys, equal positions.
-/// Points of any type with [0..2] (CGAL's, OpenMesh's).
-template <class Point>
-std::array<std::uint64_t, 3> position_key(const Point& p) {
-  std::array<std::uint64_t, 3> key;
-  for (int k = 0; k < 3; ++k) {
-    const double v = p[k] + 0.0;  // turns -0 into +0
-    std::memcpy(&key[k], &v, sizeof v);
-  }
-  return key;
-}
-
-/// For every point, the index of the first point at its position (compared
-/// exactly: -0 and +0 are the same position): i itself for the first of each.
-template <class Point>
-std::vector<std::uint32_t> first_at_position(const std::vector<Point>& points) {
-  struct Key {
-    std::array<std::uint64_t, 3> position;
-    std::uint32_t index;
-  };
-  std::vector<Key> keys(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) keys[i] = {position_key(points[i]), std::uint32_t(i)};
-  std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
-    return a.position != b.position ? a.position < b.position : a.index < b.index;
-  });
-  std::vector<std::uint32_t> first(points.size());
-  for (std::size_t i = 0; i < keys.size(); ++i)
-    first[keys[i].index] = i > 0 && keys[i].position == keys[i - 1].position ? first[keys[i - 1].index] : keys[i].index;
-  return first;
 }
 
 /// Entries i of a map of vertices (first_at_position, seam_roots) that send
