@@ -26,6 +26,18 @@
 // rule is the same function (detail::pick_tie_winner) over the same set, so
 // the answers agree bit for bit.
 //
+// Wide faces. A face whose cell range spans more than kWideCells cells (a
+// spike from vertices piled at one point to the rest of the surface: its box
+// covers much of the grid though the face itself passes few cells) is listed
+// only in the cells of its range that it may meet: those whose box, clipped
+// to the face's box, has its centre within its half-diagonal of the face (a
+// superset of the cells the face meets), found by halving the range. Such a
+// face is evaluated in the first of its cells the query visits (a per-thread
+// stamp per face), not in a canonical cell. The search stays exact: the
+// face's closest point to q lies in a cell the face meets, whose distance to
+// q bounds the face's, so every wide face within reach is met in a cell the
+// walk visits.
+//
 // Far queries. A query far from the surface (outside the grid, or in a large
 // empty region) would walk many empty shells. After kShellBudget cells the
 // walk restarts best first over blocks of kBlock^3 cells instead: every
@@ -49,6 +61,8 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kBlock = 4;                 // cells per block side (far-query walk)
 constexpr std::int64_t kShellBudget = 1024;  // cells the shell walk visits before the block walk
+constexpr std::int64_t kWideCells = 64;      // a face of a larger cell range is listed where it passes
+constexpr unsigned kWide = 64u;              // Entry::ends of a wide face (bits 0-5: range ends)
 
 using Candidate = detail::ClosestCandidate;
 
@@ -74,6 +88,50 @@ inline double box_distance2(const Vec3& q, const double lo[3], const double hi[3
   return s;
 }
 
+// A block of cells: [lo[k], hi[k]] on each axis k.
+struct CellBlock {
+  int lo[3], hi[3];
+};
+
+// Calls emit(x, y, z) for every cell of the block `all` that may lie within
+// `grow` of triangle t (a superset of those cells): a block is dropped when
+// its centre is farther from t than its half-diagonal plus grow (rounded up:
+// times 1 + 1e-9, plus `margin`), else halved along its longest side, down to
+// single cells. bounds(k, i0, i1, x0, x1) gives the extent [x0, x1] of cells
+// i0..i1 on axis k (finite: the caller clips outer cells). `stack` is scratch.
+template <class Bounds, class Emit>
+void cells_near_triangle(const CellBlock& all, const std::array<Vec3, 3>& t, double grow, double margin,
+                         Bounds bounds, std::vector<CellBlock>& stack, Emit emit) {
+  stack.assign(1, all);
+  while (!stack.empty()) {
+    const CellBlock k = stack.back();
+    stack.pop_back();
+    Vec3 centre;
+    double half2 = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      double x0, x1;
+      bounds(i, k.lo[i], k.hi[i], x0, x1);
+      centre[i] = 0.5 * (x0 + x1);
+      half2 += 0.25 * (x1 - x0) * (x1 - x0);
+    }
+    const double reach = (std::sqrt(half2) + grow) * (1.0 + 1e-9) + margin;
+    if (!((centre - closest_point_on_triangle(centre, t[0], t[1], t[2])).squaredNorm() <= reach * reach)) continue;
+    int axis = 0;
+    for (int i = 1; i < 3; ++i)
+      if (k.hi[i] - k.lo[i] > k.hi[axis] - k.lo[axis]) axis = i;
+    if (k.hi[axis] == k.lo[axis]) {  // one cell
+      emit(k.lo[0], k.lo[1], k.lo[2]);
+      continue;
+    }
+    const int mid = (k.lo[axis] + k.hi[axis]) / 2;
+    CellBlock low = k, high = k;
+    low.hi[axis] = mid;
+    high.lo[axis] = mid + 1;
+    stack.push_back(high);
+    stack.push_back(low);
+  }
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------ grid
@@ -83,6 +141,7 @@ struct DynamicClosestPoint::Impl {
   struct FaceBox {
     double lo[3], hi[3];
     int cell_lo[3], cell_hi[3];
+    int wide = -1;  // a wide face: its cells and corners in wides[wide]
   };
 
   const std::vector<Vec3>& points;
@@ -108,6 +167,12 @@ struct DynamicClosestPoint::Impl {
   int nb[3] = {1, 1, 1};                  // blocks of kBlock^3 cells per axis
   std::vector<std::int32_t> block_count;  // face entries in the block's cells
 
+  struct Wide {
+    std::vector<std::int64_t> cells;  // the cells listing the face (ascending)
+    Vec3 corners[3];                  // its geometry as indexed
+  };
+  std::vector<Wide> wides;
+  std::vector<int> wide_free;  // unused entries of wides
   std::vector<FaceBox> boxes;    // per face (valid where indexed)
   std::vector<char> is_indexed;  // per face
   std::vector<int> live;         // indexed faces (any order), for scans
@@ -141,6 +206,9 @@ struct DynamicClosestPoint::Impl {
 
   void insert(int f);
   void remove(int f);
+  void add_entry(std::int64_t cell, int x, int y, int z, int f, unsigned ends);
+  std::vector<CellBlock> block_stack;  // wide_cells_of's
+  void wide_cells_of(int f, const int lo[3], const int hi[3], std::vector<std::int64_t>& out);
   double reach(double best) const {
     if (!(best < kInf)) return kInf;
     return (best + tie_tolerance(best, absolute_tolerance)) * (1.0 + 1e-9) + slack + margin;
@@ -159,10 +227,20 @@ struct DynamicClosestPoint::Impl {
   struct Scratch {
     std::vector<Candidate> candidates;
     std::vector<std::pair<double, std::int64_t>> blocks;  // (squared distance, block), a heap
+    std::vector<std::uint32_t> seen;  // per face: the query that evaluated it (wide faces)
+    std::uint32_t query = 0;
   };
+  // A new stamp for the wide faces a walk evaluates.
+  void begin_walk(Scratch& scratch) const {
+    if (scratch.seen.size() < boxes.size()) scratch.seen.resize(boxes.size(), 0);
+    if (++scratch.query == 0) {  // wrapped: no old stamp may match a later walk
+      std::fill(scratch.seen.begin(), scratch.seen.end(), 0u);
+      scratch.query = 1;
+    }
+  }
   // Evaluates the faces whose canonical cell for query cell c is (x, y, z).
   void visit_cell(int x, int y, int z, const Vec3& q, const int c[3], double& best, double& r,
-                  std::vector<Candidate>& candidates) const {
+                  Scratch& scratch) const {
     const std::int32_t slot = cell_bucket[cell_index(x, y, z)];
     if (slot < 0) return;
     // The ends this cell must be at, for a face to have it as canonical cell.
@@ -170,11 +248,16 @@ struct DynamicClosestPoint::Impl {
     unsigned need = 0;
     for (int k = 0; k < 3; ++k) need |= (c[k] < at[k] ? 1u << k : 0u) | (c[k] > at[k] ? 8u << k : 0u);
     for (const Entry& e : buckets[slot]) {
-      if ((e.ends & need) != need) continue;
       const int f = e.face;
+      if (e.ends & kWide) {
+        if (scratch.seen[f] == scratch.query) continue;
+        scratch.seen[f] = scratch.query;
+      } else if ((e.ends & need) != need) {
+        continue;
+      }
       const FaceBox& b = boxes[f];
       if (r < kInf && box_distance2(q, b.lo, b.hi) > r * r) continue;
-      evaluate(f, q, best, candidates);
+      evaluate(f, q, best, scratch.candidates);
       r = reach(best);
     }
   }
@@ -206,39 +289,95 @@ void DynamicClosestPoint::Impl::insert(int f) {
     b.cell_lo[k] = cell_coord(b.lo[k], k);
     b.cell_hi[k] = std::max(b.cell_lo[k], cell_coord(b.hi[k], k));  // NaN coordinates: one cell
   }
-  for (int z = b.cell_lo[2]; z <= b.cell_hi[2]; ++z)
-    for (int y = b.cell_lo[1]; y <= b.cell_hi[1]; ++y)
-      for (int x = b.cell_lo[0]; x <= b.cell_hi[0]; ++x) {
-        std::int32_t& slot = cell_bucket[cell_index(x, y, z)];
-        if (slot < 0) {
-          slot = std::int32_t(buckets.size());
-          buckets.emplace_back();
+  std::int64_t range = 1;
+  bool finite = true;
+  for (int k = 0; k < 3; ++k) {
+    range *= b.cell_hi[k] - b.cell_lo[k] + 1;
+    finite = finite && std::isfinite(b.lo[k]) && std::isfinite(b.hi[k]);
+  }
+  b.wide = -1;
+  if (range > kWideCells && finite) {
+    if (wide_free.empty()) {
+      wide_free.push_back(int(wides.size()));
+      wides.emplace_back();
+    }
+    b.wide = wide_free.back();
+    wide_free.pop_back();
+    Wide& w = wides[b.wide];
+    for (int k = 0; k < 3; ++k) w.corners[k] = points[t[k]];
+    std::vector<std::int64_t>& cells = w.cells;
+    wide_cells_of(f, b.cell_lo, b.cell_hi, cells);
+    for (std::int64_t cell : cells) {
+      const int x = int(cell % n[0]), y = int((cell / n[0]) % n[1]), z = int(cell / (std::int64_t(n[0]) * n[1]));
+      add_entry(cell, x, y, z, f, kWide);
+    }
+  } else {
+    for (int z = b.cell_lo[2]; z <= b.cell_hi[2]; ++z)
+      for (int y = b.cell_lo[1]; y <= b.cell_hi[1]; ++y)
+        for (int x = b.cell_lo[0]; x <= b.cell_hi[0]; ++x) {
+          const int at[3] = {x, y, z};
+          unsigned ends = 0;
+          for (int k = 0; k < 3; ++k)
+            ends |= (at[k] == b.cell_lo[k] ? 1u << k : 0u) | (at[k] == b.cell_hi[k] ? 8u << k : 0u);
+          add_entry(cell_index(x, y, z), x, y, z, f, ends);
         }
-        const int at[3] = {x, y, z};
-        unsigned ends = 0;
-        for (int k = 0; k < 3; ++k)
-          ends |= (at[k] == b.cell_lo[k] ? 1u << k : 0u) | (at[k] == b.cell_hi[k] ? 8u << k : 0u);
-        buckets[slot].push_back({f, ends});
-        ++block_count[block_of(x, y, z)];
-      }
+  }
   is_indexed[f] = 1;
   live_pos[f] = int(live.size());
   live.push_back(f);
 }
 
+void DynamicClosestPoint::Impl::add_entry(std::int64_t cell, int x, int y, int z, int f, unsigned ends) {
+  std::int32_t& slot = cell_bucket[cell];
+  if (slot < 0) {
+    slot = std::int32_t(buckets.size());
+    buckets.emplace_back();
+  }
+  buckets[slot].push_back({f, ends});
+  ++block_count[block_of(x, y, z)];
+}
+
+// The cells of [lo, hi] (cell indices) that wide face f may meet (file
+// comment; cells_near_triangle with no growth, the cells clipped to the
+// face's box), ascending.
+void DynamicClosestPoint::Impl::wide_cells_of(int f, const int lo[3], const int hi[3],
+                                              std::vector<std::int64_t>& out) {
+  out.clear();
+  const FaceBox& b = boxes[f];
+  const std::array<int, 3>& t = triangles[f];
+  const std::array<Vec3, 3> corners = {points[t[0]], points[t[1]], points[t[2]]};
+  // The cells' extents clipped to the face's box (finite: the face's is).
+  auto bounds = [&](int k, int i0, int i1, double& x0, double& x1) {
+    x0 = std::max(cell_lower(i0, k), b.lo[k]);
+    x1 = std::min(cell_upper(i1, k), b.hi[k]);
+  };
+  cells_near_triangle(CellBlock{{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}}, corners, 0.0, margin, bounds,
+                      block_stack, [&](int x, int y, int z) { out.push_back(cell_index(x, y, z)); });
+  std::sort(out.begin(), out.end());
+}
+
 void DynamicClosestPoint::Impl::remove(int f) {
   if (f < 0 || f >= int(is_indexed.size()) || !is_indexed[f])
     throw Error("dynamic closest point: face " + std::to_string(f) + " is not indexed");
-  const FaceBox& b = boxes[f];
-  for (int z = b.cell_lo[2]; z <= b.cell_hi[2]; ++z)
-    for (int y = b.cell_lo[1]; y <= b.cell_hi[1]; ++y)
-      for (int x = b.cell_lo[0]; x <= b.cell_hi[0]; ++x) {
-        std::vector<Entry>& list = buckets[cell_bucket[cell_index(x, y, z)]];
-        auto it = std::find_if(list.begin(), list.end(), [f](const Entry& e) { return e.face == f; });
-        *it = list.back();  // present: inserted over the same range
-        list.pop_back();
-        --block_count[block_of(x, y, z)];
-      }
+  FaceBox& b = boxes[f];
+  auto drop = [&](int x, int y, int z) {
+    std::vector<Entry>& list = buckets[cell_bucket[cell_index(x, y, z)]];
+    auto it = std::find_if(list.begin(), list.end(), [f](const Entry& e) { return e.face == f; });
+    *it = list.back();  // present: inserted in the same cells
+    list.pop_back();
+    --block_count[block_of(x, y, z)];
+  };
+  if (b.wide >= 0) {
+    for (std::int64_t cell : wides[b.wide].cells)
+      drop(int(cell % n[0]), int((cell / n[0]) % n[1]), int(cell / (std::int64_t(n[0]) * n[1])));
+    wides[b.wide].cells.clear();
+    wide_free.push_back(b.wide);
+    b.wide = -1;
+  } else {
+    for (int z = b.cell_lo[2]; z <= b.cell_hi[2]; ++z)
+      for (int y = b.cell_lo[1]; y <= b.cell_hi[1]; ++y)
+        for (int x = b.cell_lo[0]; x <= b.cell_hi[0]; ++x) drop(x, y, z);
+  }
   is_indexed[f] = 0;
   const int pos = live_pos[f];
   live[pos] = live.back();
@@ -264,6 +403,7 @@ SurfacePoint DynamicClosestPoint::Impl::block_search(const Vec3& q, const int c[
   auto& heap = scratch.blocks;
   candidates.clear();
   heap.clear();
+  begin_walk(scratch);  // the shell walk's evaluations are dropped: wide faces are met anew
   for (int bz = 0; bz < nb[2]; ++bz)
     for (int by = 0; by < nb[1]; ++by)
       for (int bx = 0; bx < nb[0]; ++bx) {
@@ -297,7 +437,7 @@ SurfacePoint DynamicClosestPoint::Impl::block_search(const Vec3& q, const int c[
         for (int x = bx * kBlock; x < std::min(n[0], (bx + 1) * kBlock); ++x) {
           const double gx = axis_gap(q, x, 0);
           if (gyz + gx * gx > r * r) continue;
-          visit_cell(x, y, z, q, c, best, r, candidates);
+          visit_cell(x, y, z, q, c, best, r, scratch);
         }
       }
     }
@@ -309,6 +449,7 @@ SurfacePoint DynamicClosestPoint::Impl::search(const Vec3& q, Scratch& scratch) 
   std::vector<Candidate>& candidates = scratch.candidates;
   if (!q.allFinite() || live.empty()) return scan(q, candidates);
   candidates.clear();
+  begin_walk(scratch);
   const int c[3] = {cell_coord(q[0], 0), cell_coord(q[1], 1), cell_coord(q[2], 2)};
   std::int64_t visited = 0;
   double best = kInf;
@@ -333,7 +474,7 @@ SurfacePoint DynamicClosestPoint::Impl::search(const Vec3& q, Scratch& scratch) 
           ++visited;
           const double gz = axis_gap(q, z, 2);
           if (gxy + gz * gz > r * r) continue;
-          visit_cell(x, y, z, q, c, best, r, candidates);
+          visit_cell(x, y, z, q, c, best, r, scratch);
         }
       }
     }
@@ -366,9 +507,13 @@ DynamicClosestPoint::DynamicClosestPoint(const std::vector<Vec3>& points,
   m.is_indexed.assign(nf, 0);
   m.live_pos.assign(nf, -1);
 
-  // Bounding box and mean edge length of the indexed triangles.
+  // Bounding box and median edge length of the indexed triangles (of their
+  // edges of positive finite length: the mean would follow spikes from
+  // vertices piled at one point, and a grid of cells that wide lists every
+  // face in a few cells).
   Vec3 lo = Vec3::Constant(kInf), hi = Vec3::Constant(-kInf);
-  double edge_sum = 0.0;
+  std::vector<double> edges;
+  edges.reserve(3 * std::size_t(nf));
   std::int64_t count = 0;
   for (int f = 0; f < nf; ++f) {
     if (!alive.empty() && !alive[f]) continue;
@@ -380,7 +525,7 @@ DynamicClosestPoint::DynamicClosestPoint(const std::vector<Vec3>& points,
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
       const double e = (points[t[(k + 1) % 3]] - p).norm();
-      if (e < kInf) edge_sum += e;
+      if (e > 0.0 && e < kInf) edges.push_back(e);
     }
     ++count;
   }
@@ -390,7 +535,12 @@ DynamicClosestPoint::DynamicClosestPoint(const std::vector<Vec3>& points,
     if (!(lo[0] <= hi[0])) lo = Vec3::Zero(), hi = Vec3::Ones();
   }
   const Vec3 extent = hi - lo;
-  double h = count > 0 ? 2.0 * edge_sum / double(3 * count) : 0.0;
+  double h = 0.0;
+  if (!edges.empty()) {
+    auto middle = edges.begin() + std::ptrdiff_t(edges.size() / 4);
+    std::nth_element(edges.begin(), middle, edges.end());
+    h = 2.0 * *middle;
+  }
   if (!(h > 0.0 && h < kInf)) h = extent.maxCoeff();
   if (!(h > 0.0 && h < kInf)) h = 1.0;
   const double max_cells = std::max(4096.0, 4.0 * double(count));
@@ -426,6 +576,13 @@ bool DynamicClosestPoint::indexed(int f) const {
   return f >= 0 && f < int(impl_->is_indexed.size()) && impl_->is_indexed[f];
 }
 int DynamicClosestPoint::face_count() const { return int(impl_->live.size()); }
+bool DynamicClosestPoint::wide_corners(int f, std::array<Vec3, 3>& corners) const {
+  if (!indexed(f)) throw Error("dynamic closest point: face " + std::to_string(f) + " is not indexed");
+  const Impl::FaceBox& b = impl_->boxes[f];
+  if (b.wide < 0) return false;
+  for (int k = 0; k < 3; ++k) corners[k] = impl_->wides[b.wide].corners[k];
+  return true;
+}
 void DynamicClosestPoint::face_box(int f, Vec3& lo, Vec3& hi) const {
   if (!indexed(f)) throw Error("dynamic closest point: face " + std::to_string(f) + " is not indexed");
   const Impl::FaceBox& b = impl_->boxes[f];
@@ -624,6 +781,45 @@ void QueryGrid::affected(const Vec3& lo, const Vec3& hi, std::vector<int>& out) 
       }
   for (int i : m.far)
     if (m.hit(m.slot_of[i], blo, bhi)) out.push_back(i);
+  std::sort(out.begin(), out.end());
+}
+
+void QueryGrid::affected(const std::array<Vec3, 3>& t, std::vector<int>& out) const {
+  const Vec3 lo = t[0].cwiseMin(t[1]).cwiseMin(t[2]), hi = t[0].cwiseMax(t[1]).cwiseMax(t[2]);
+  if (!(t[0].allFinite() && t[1].allFinite() && t[2].allFinite())) return affected(lo, hi, out);
+  const Impl& m = *impl_;
+  out.clear();
+  // The triangle's distance to a point is rounded by a few ulp of their
+  // magnitudes: `margin` covers it.
+  const double margin = m.margin + 1e-12 * std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
+  auto reaches = [&](int slot) {
+    const double d = m.slot_distance[slot];
+    if (!(d < kInf)) return true;
+    const Vec3& q = m.slot_point[slot];
+    const double r = m.radius(d) + margin;
+    return (q - closest_point_on_triangle(q, t[0], t[1], t[2])).squaredNorm() <= r * r;
+  };
+  // Near queries: in the cells within the largest near radius of the
+  // triangle (of the box's cell range grown by it, as the box's answer).
+  const double reach = m.radius(std::min(m.near_limit, m.near_max));
+  CellBlock all;
+  for (int k = 0; k < 3; ++k) {
+    all.lo[k] = m.cell_coord(lo[k] - reach, k);
+    all.hi[k] = m.cell_coord(hi[k] + reach, k);
+  }
+  auto bounds = [&](int k, int i0, int i1, double& x0, double& x1) {
+    x0 = m.origin[k] + double(i0) * m.h;
+    x1 = m.origin[k] + double(i1 + 1) * m.h;
+  };
+  thread_local std::vector<CellBlock> stack;
+  cells_near_triangle(all, t, reach, m.margin, bounds, stack, [&](int x, int y, int z) {
+    const std::int64_t c = (std::int64_t(z) * m.n[1] + y) * m.n[0] + x;
+    if (m.cell_max[c] < 0.0) return;  // no near query
+    for (int j = m.cell_begin[c]; j < m.cell_begin[c + 1]; ++j)
+      if (m.far_pos[m.slot_query[j]] < 0 && reaches(j)) out.push_back(m.slot_query[j]);
+  });
+  for (int i : m.far)
+    if (reaches(m.slot_of[i])) out.push_back(i);
   std::sort(out.begin(), out.end());
 }
 

@@ -35,7 +35,7 @@ class DynamicClosestPoint {
   /// triangle). `absolute_tolerance` and `slack` are the tie floor and the
   /// search margin (closest_point_tolerance of the initial surface is the
   /// usual choice; they stay fixed while the surface changes). The grid's cell
-  /// size is twice the mean edge length of the indexed triangles (enlarged so
+  /// size is twice the median edge length of the indexed triangles (enlarged so
   /// that the grid has at most max(4096, 4 x face count) cells); vertices that
   /// later leave the initial bounding box fall in its outer cells, which extend
   /// to infinity, so any geometry stays correct (only slower if far outside).
@@ -61,6 +61,12 @@ class DynamicClosestPoint {
   /// The bounding box of face f as it was indexed (its geometry at
   /// insert_face). Throws Error if f is not indexed.
   void face_box(int f, Vec3& lo, Vec3& hi) const;
+
+  /// For a wide face (its box covers more than 64 grid cells, and it is listed
+  /// only in the cells it may meet: spikes from vertices piled at one point),
+  /// its corners as indexed, and true; false for any other face. Throws Error
+  /// if f is not indexed.
+  bool wide_corners(int f, std::array<Vec3, 3>& corners) const;
 
   /// The closest point of the indexed triangles to q (SPEC tie rule). No
   /// indexed triangle, or non-finite q with no finite distance: face -1,
@@ -111,6 +117,12 @@ class QueryGrid {
   /// per query whose distance exceeds twice the cell size (so pass a cell size
   /// above most distances). No allocation once `out` has grown.
   void affected(const Vec3& lo, const Vec3& hi, std::vector<int>& out) const;
+  /// The same for one changed triangle with finite corners `t` (its geometry
+  /// before or after the change; call it for both): the queries of the
+  /// triangle's box, then only those within the radius above of the triangle
+  /// itself (a spike's box holds many queries it is far from). Corners that
+  /// are not all finite: the box's answer.
+  void affected(const std::array<Vec3, 3>& t, std::vector<int>& out) const;
 
  private:
   struct Impl;

@@ -69,13 +69,24 @@ class ProjectionTracker {
   BoundingBox box_;  // of the vertices used by live triangles (what the tolerance measures)
   std::unique_ptr<DynamicClosestPoint> index_;
   std::unique_ptr<QueryGrid> grid_;
+  // The distinct positions of the queries (coordinates equal bit for bit):
+  // only they are searched and held by the query grid, each copy taking its
+  // position's answer (vertices piled at one point would each search the
+  // same fan of spikes, and each be affected by every change of one).
+  // Position i: query site_query_[i] (the lowest at it), copies
+  // site_copies_[site_begin_[i] .. site_begin_[i + 1]) (ascending).
+  std::vector<int> site_of_;  // per query
+  std::vector<int> site_query_, site_begin_, site_copies_;
+  std::vector<Vec3> site_point_;
+  void assign(int q, const SurfacePoint& sp);  // sets q's answer, relinked
   std::vector<int> face_;
   std::vector<Vec3> point_;
   std::vector<double> distance_;
   // Corner lists: node 3q + c links query q into the list of its face's
   // corner c (doubly linked, so that a query moves in O(1)).
   std::vector<int> head_, next_, prev_, corner_;
-  std::vector<std::uint32_t> stamp_;
+  std::vector<std::uint32_t> stamp_;      // per position
+  std::vector<std::uint32_t> face_mark_;  // per target face: stamp_id_ when in update()'s faces
   std::uint32_t stamp_id_ = 0;
   std::vector<int> near_, candidates_;  // update()'s buffers
 

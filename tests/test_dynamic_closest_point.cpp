@@ -226,6 +226,25 @@ void edit_and_compare(Soup s, double step, unsigned seed, int batches, int edits
   }
 }
 
+// A sphere with every fourth vertex moved onto vertex 0 (a writer's pile):
+// their faces are spikes from that point to the rest of the surface.
+Soup piled_sphere(int level) {
+  Soup s = soup_of(msdm::test::make_sphere(1.0, level));
+  for (std::size_t v = 4; v < s.points.size(); v += 4) s.points[v] = s.points[0];
+  return s;
+}
+
+int wide_faces(const DynamicClosestPoint& index, const Soup& s) {
+  int n = 0;
+  std::array<Vec3, 3> corners;
+  for (std::size_t f = 0; f < s.triangles.size(); ++f)
+    if (s.alive[f] && index.wide_corners(int(f), corners)) {
+      ++n;
+      for (int k = 0; k < 3; ++k) CHECK(corners[k] == s.points[s.triangles[f][k]]);
+    }
+  return n;
+}
+
 }  // namespace
 
 TEST_CASE("DynamicClosestPoint matches brute force and ClosestPointIndex on static surfaces") {
@@ -301,6 +320,26 @@ TEST_CASE("DynamicClosestPoint follows random edits: vertex moves, halfedge coll
   SUBCASE("down to a few faces by collapses") {
     edit_and_compare(soup_of(msdm::test::make_sphere(1.0, 2)), 0.1, 14, 6, 50);
   }
+}
+
+TEST_CASE("DynamicClosestPoint: spikes from vertices piled at one point, listed only in the cells they pass") {
+  // The spikes' boxes cover most of the grid; listed there, every query would
+  // test hundreds of them. They are listed in the cells they may meet and
+  // evaluated once per query (a stamp): the answers must stay those of brute
+  // force and of ClosestPointIndex, also at the pile itself (every spike ties
+  // at distance 0) and while edits move, collapse and add spikes.
+  std::mt19937_64 rng(41);
+  Soup s = piled_sphere(4);  // 2,562 vertices, 640 of them piled
+  const auto tol = msdm::closest_point_tolerance(s.points, s.triangles);
+  DynamicClosestPoint index(s.points, s.triangles, {}, tol.absolute_tolerance, tol.slack);
+  const int wide = wide_faces(index, s);
+  MESSAGE(wide << " wide faces of " << s.triangles.size());
+  CHECK(wide > 1000);  // about 6 spikes per piled vertex, most of them wide
+  std::vector<Vec3> queries = make_queries(s, 3000, 0.05, rng);
+  for (int i = 0; i < 50; ++i) queries.push_back(s.points[0]);
+  compare_all(index, s, queries, tol);
+  edit_and_compare(piled_sphere(3), 0.05, 42, 8, 40);
+  edit_and_compare(piled_sphere(3), 0.8, 43, 6, 40);  // steps that carry spikes out of the box
 }
 
 TEST_CASE("DynamicClosestPoint: concurrent queries give the serial answers") {
@@ -413,6 +452,62 @@ TEST_CASE("QueryGrid: affected() covers every query whose closest point changes,
   CHECK(changed_total > edits);             // the edits did change projections
   CHECK(affected_max < queries.size() / 10);  // local edits stay local
   CHECK(double(affected_total) < 20.0 * changed_total);
+}
+
+TEST_CASE("QueryGrid: affected() of a triangle keeps the queries within reach of the triangle itself") {
+  // The criterion of the class comment, written out: query i can change only
+  // if the triangle lies within radius(d_i) = (d_i + tie_tolerance(d_i) +
+  // slack)(1 + 1e-9) of it. The box's answer is a superset; the triangle's
+  // must hold every query within that radius and only those (up to rounding).
+  const std::vector<Vec3> queries =
+      msdm::Surface::from_mesh(msdm::test::add_noise(msdm::test::make_sphere(1.0, 4), 0.01, 51)).points;
+  const double abs_tol = 1e-9, slack = 1e-7;
+  QueryGrid grid(queries, abs_tol, slack);
+  std::mt19937_64 rng(52);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> dist(queries.size());
+  for (std::size_t i = 0; i < queries.size(); ++i) {
+    dist[i] = i % 97 == 0 ? 3.0 : 0.08 * u(rng);  // a few far queries (tested one by one)
+    grid.set_distance(int(i), dist[i]);
+  }
+  auto radius = [&](double d) { return (d + msdm::tie_tolerance(d, abs_tol) + slack) * (1.0 + 1e-9); };
+  auto on_sphere = [&]() {
+    const Vec3 p(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+    return Vec3(p / p.norm());
+  };
+  std::vector<int> exact, box;
+  std::size_t exact_total = 0, box_total = 0;
+  int missed = 0, extra = 0;
+  for (int t = 0; t < 60; ++t) {
+    // Spikes from one point to two others of the sphere, and small triangles.
+    const Vec3 a = t % 3 == 2 ? on_sphere() : queries[0];
+    const Vec3 b = on_sphere();
+    const Vec3 c = t % 3 == 2 ? Vec3(a + 0.05 * on_sphere()) : Vec3(b + 0.05 * on_sphere());
+    const std::array<Vec3, 3> tri = {a, b, c};
+    grid.affected(tri, exact);
+    grid.affected(a.cwiseMin(b).cwiseMin(c), a.cwiseMax(b).cwiseMax(c), box);
+    REQUIRE(std::is_sorted(exact.begin(), exact.end()));
+    CHECK(std::includes(box.begin(), box.end(), exact.begin(), exact.end()));
+    exact_total += exact.size();
+    box_total += box.size();
+    const std::set<int> kept(exact.begin(), exact.end());
+    for (std::size_t i = 0; i < queries.size(); ++i) {
+      const Vec3& q = queries[i];
+      const double d = (q - msdm::closest_point_on_triangle(q, a, b, c)).norm();
+      if (d <= radius(dist[i])) missed += !kept.count(int(i));
+      else if (kept.count(int(i)) && d > radius(dist[i]) * (1.0 + 1e-6)) ++extra;
+    }
+  }
+  MESSAGE("affected by 60 triangles: " << exact_total << " queries, their boxes " << box_total);
+  CHECK(missed == 0);
+  CHECK(extra == 0);
+  CHECK(2 * exact_total < box_total);  // the spikes' boxes hold many queries they are far from
+  // A corner that is not finite: the box's answer.
+  const std::array<Vec3, 3> bad = {queries[0], Vec3(std::nan(""), 0, 0), queries[1]};
+  grid.affected(bad, exact);
+  grid.affected(queries[0].cwiseMin(bad[1]).cwiseMin(queries[1]), queries[0].cwiseMax(bad[1]).cwiseMax(queries[1]), box);
+  CHECK(exact == box);
+  CHECK(!exact.empty());
 }
 
 TEST_CASE("QueryGrid: distances and far queries") {
