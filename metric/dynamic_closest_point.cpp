@@ -507,10 +507,11 @@ DynamicClosestPoint::DynamicClosestPoint(const std::vector<Vec3>& points,
   m.is_indexed.assign(nf, 0);
   m.live_pos.assign(nf, -1);
 
-  // Bounding box and median edge length of the indexed triangles (of their
-  // edges of positive finite length: the mean would follow spikes from
-  // vertices piled at one point, and a grid of cells that wide lists every
-  // face in a few cells).
+  // Bounding box and lower quartile of the edge lengths of the indexed
+  // triangles (of their edges of positive finite length): the mean would
+  // follow spikes from vertices piled at one point, and cells that wide list
+  // every face in a few cells; the median still follows them where a third
+  // of the vertices are piled.
   Vec3 lo = Vec3::Constant(kInf), hi = Vec3::Constant(-kInf);
   std::vector<double> edges;
   edges.reserve(3 * std::size_t(nf));

@@ -12,8 +12,9 @@ namespace msdm {
 
 /// Closest-point queries against the live triangles of a surface under edit:
 /// a uniform grid of cells, each listing the triangles whose bounding box
-/// overlaps it, updated face by face (remove_face / insert_face cost the cells
-/// the triangle's box covers).
+/// overlaps it (a triangle whose box spans more than 64 cells, only the cells
+/// it may meet), updated face by face (remove_face / insert_face cost the
+/// cells the triangle is listed in).
 ///
 /// closest() gives bit for bit the answer of a ClosestPointIndex built over the
 /// live triangles with the same ClosestPointTolerance (face indices kept): the
@@ -35,8 +36,9 @@ class DynamicClosestPoint {
   /// triangle). `absolute_tolerance` and `slack` are the tie floor and the
   /// search margin (closest_point_tolerance of the initial surface is the
   /// usual choice; they stay fixed while the surface changes). The grid's cell
-  /// size is twice the median edge length of the indexed triangles (enlarged so
-  /// that the grid has at most max(4096, 4 x face count) cells); vertices that
+  /// size is twice the lower quartile of the edge lengths of the indexed
+  /// triangles (of positive length; enlarged so that the grid has at most
+  /// max(4096, 4 x face count) cells); vertices that
   /// later leave the initial bounding box fall in its outer cells, which extend
   /// to infinity, so any geometry stays correct (only slower if far outside).
   /// Throws Error when `alive` is neither empty nor of the triangles' size, an
@@ -117,11 +119,11 @@ class QueryGrid {
   /// per query whose distance exceeds twice the cell size (so pass a cell size
   /// above most distances). No allocation once `out` has grown.
   void affected(const Vec3& lo, const Vec3& hi, std::vector<int>& out) const;
-  /// The same for one changed triangle with finite corners `t` (its geometry
-  /// before or after the change; call it for both): the queries of the
-  /// triangle's box, then only those within the radius above of the triangle
-  /// itself (a spike's box holds many queries it is far from). Corners that
-  /// are not all finite: the box's answer.
+  /// The same for one changed triangle `t` (its geometry before or after the
+  /// change; call it for both): the queries within the radius above of the
+  /// triangle itself, found in the cells near it (a spike's box holds many
+  /// queries it is far from, and many cells). Corners that are not all
+  /// finite: the answer for their box.
   void affected(const std::array<Vec3, 3>& t, std::vector<int>& out) const;
 
  private:
