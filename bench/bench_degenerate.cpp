@@ -8,7 +8,9 @@
 // With --simplify R it runs `msdm simplify COPY OUT --target-ratio R --json`
 // instead (OUT beside the copy, STEM_simplified.off): the decimation's time,
 // its peak memory, the vertices kept and the score (the trackers' radius
-// queries see every piled vertex as near every other).
+// queries see every piled vertex as near every other); --simplify-with A,B,..
+// adds those arguments to it (`--simplify-with --symmetric`, or
+// `--simplify-with --metric,msdm`), the score column then being that metric's.
 //
 //   collapse30, collapse90  30 % / 90 % of the vertices (a fixed draw) moved
 //                           onto the position of one vertex: their faces become
@@ -24,7 +26,7 @@
 //                           against it)
 //
 //   bench_degenerate [--cache DIR] [--data DIR] [--out DIR] [--msdm TOOL] [--timeout S] [--copies A,B,..]
-//                    [--simplify R] MESH...
+//                    [--simplify R [--simplify-with A,B,..]] MESH...
 //   MESH: cow | bimba | armadillo | dragon-res2 | dragon-res3 | dragon-res4 | dragon-vrip | a path
 #include "algorithms/quantize.h"
 #include "metric/mesh_io.h"
@@ -46,7 +48,7 @@ namespace {
 [[noreturn]] void usage(const std::string& why) {
   std::cerr << "bench_degenerate: " << why << "\n"
             << "usage: bench_degenerate [--cache DIR] [--data DIR] [--out DIR] [--msdm TOOL] [--timeout S] "
-               "[--copies none,collapse30,collapse90,flat,line,bits2] [--simplify R] MESH...\n";
+               "[--copies none,collapse30,collapse90,flat,line,bits2] [--simplify R [--simplify-with A,B,..]] MESH...\n";
   std::exit(2);
 }
 
@@ -89,7 +91,7 @@ int main(int argc, char** argv) {
   std::string cache = bench::default_cache(MSDM_BENCH_DEFAULT_CACHE), data = MSDM_BENCH_SHARED_DATA, out, tool = MSDM_BENCH_TOOL;
   double timeout = 900.0, simplify = 0.0;
   std::vector<std::string> copies = {"collapse30", "collapse90", "flat", "line", "bits2"};
-  std::vector<std::string> meshes;
+  std::vector<std::string> meshes, simplify_with;
   bench::for_each_arg(
       argc, argv,
       [&](const std::string& arg, const bench::ArgValue& value) {
@@ -102,7 +104,10 @@ int main(int argc, char** argv) {
           simplify = std::stod(value());
           if (!(simplify > 0.0 && simplify < 1.0)) usage("--simplify takes a ratio in (0, 1)");
         }
-        else if (arg == "--copies") {
+        else if (arg == "--simplify-with") {
+          std::stringstream list(value());
+          for (std::string a; std::getline(list, a, ',');) simplify_with.push_back(a);
+        } else if (arg == "--copies") {
           copies.clear();
           std::stringstream list(value());
           for (std::string c; std::getline(list, c, ',');) copies.push_back(c);
@@ -111,11 +116,13 @@ int main(int argc, char** argv) {
       },
       usage);
   if (meshes.empty()) usage("name at least one mesh");
+  if (!simplify_with.empty() && !(simplify > 0.0)) usage("--simplify-with needs --simplify R");
   if (out.empty()) out = cache + "/degenerate";
   std::filesystem::create_directories(out);
   std::vector<std::string> problems;
   if (simplify > 0.0)
-    std::cout << "| mesh | copy | vertices | simplify time (s) | peak RSS (MiB) | vertices kept | MSDM2 |\n"
+    std::cout << "| mesh | copy | vertices | simplify time (s) | peak RSS (MiB) | vertices kept | "
+              << (simplify_with.empty() ? "MSDM2" : "score") << " |\n"
               << "|---|---|---:|---:|---:|---:|---:|\n";
   else
     std::cout << "| mesh | copy | vertices | metric time (s) | peak RSS (MiB) | MSDM2 sym. | MSDM sym. | Hausdorff RMS sym. |\n"
@@ -139,9 +146,10 @@ int main(int argc, char** argv) {
         continue;
       }
       const std::string simplified = out + "/" + bench::stem_of(copy) + "_simplified.off";
-      const std::vector<std::string> cmd =
+      std::vector<std::string> cmd =
           simplify > 0.0 ? std::vector<std::string>{tool, "simplify", copy, simplified, "--target-ratio", fmt(simplify, 6), "--json"}
                          : std::vector<std::string>{tool, "compare", path, copy, "--metric", "all", "--symmetric", "--json"};
+      if (simplify > 0.0) cmd.insert(cmd.end(), simplify_with.begin(), simplify_with.end());
       const int columns = simplify > 0.0 ? 3 : 4;
       const bench::ProcessResult r = bench::run_process(cmd, out + "/" + bench::stem_of(copy) + ".stderr.txt", timeout);
       std::string row = "| " + name + " | " + kind + " | " + bench::thousands(vertices) + " | ";
