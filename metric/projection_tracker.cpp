@@ -45,7 +45,6 @@ ProjectionTracker::ProjectionTracker(const std::vector<Vec3>& queries, const Sur
     if (int(first[q]) == q) {
       site_of_[q] = int(site_query_.size());
       site_query_.push_back(q);
-      site_point_.push_back(queries[q]);
     }
   for (int q = 0; q < nq; ++q)
     if (int(first[q]) != q) site_of_[q] = site_of_[first[q]], ++copies[site_of_[q] + 1];
@@ -56,6 +55,8 @@ ProjectionTracker::ProjectionTracker(const std::vector<Vec3>& queries, const Sur
   std::vector<int> fill(site_begin_.begin(), site_begin_.end() - 1);
   for (int q = 0; q < nq; ++q)
     if (int(first[q]) != q) site_copies_[fill[site_of_[q]]++] = q;
+  if (ns < nq)  // else the positions are the queries, in their order
+    for (int q : site_query_) site_point_.push_back(queries[q]);
   project_all();
 }
 
@@ -66,7 +67,7 @@ void ProjectionTracker::project_all() {
   box_ = used_box(target_, alive_);
   index_ = std::make_unique<DynamicClosestPoint>(target_.points, target_.triangles, alive_,
                                                  tolerance_.absolute_tolerance, tolerance_.slack);
-  grid_ = std::make_unique<QueryGrid>(site_point_, tolerance_.absolute_tolerance, tolerance_.slack);
+  grid_ = std::make_unique<QueryGrid>(site_points(), tolerance_.absolute_tolerance, tolerance_.slack);
   const int nq = int(queries_.size());
   face_.assign(nq, -1);
   point_.assign(nq, Vec3::Zero());
@@ -288,7 +289,7 @@ void ProjectionTracker::rollback() {
     box_ = j.box;
     index_ = std::make_unique<DynamicClosestPoint>(target_.points, target_.triangles, alive_,
                                                    tolerance_.absolute_tolerance, tolerance_.slack);
-    grid_ = std::make_unique<QueryGrid>(site_point_, tolerance_.absolute_tolerance, tolerance_.slack);
+    grid_ = std::make_unique<QueryGrid>(site_points(), tolerance_.absolute_tolerance, tolerance_.slack);
     face_ = std::move(j.face);
     point_ = std::move(j.point);
     distance_ = std::move(j.distance);

@@ -77,7 +77,8 @@ class ProjectionTracker {
   // site_copies_[site_begin_[i] .. site_begin_[i + 1]) (ascending).
   std::vector<int> site_of_;  // per query
   std::vector<int> site_query_, site_begin_, site_copies_;
-  std::vector<Vec3> site_point_;
+  std::vector<Vec3> site_point_;  // empty when no two queries share a position
+  const std::vector<Vec3>& site_points() const { return site_point_.empty() ? queries_ : site_point_; }
   void assign(int q, const SurfacePoint& sp);  // sets q's answer, relinked
   std::vector<int> face_;
   std::vector<Vec3> point_;
