@@ -1,6 +1,7 @@
 // DynamicClosestPoint and QueryGrid (metric/dynamic_closest_point.h) against
 // brute force and against ClosestPointIndex, before and after random edits.
 #include "metric/dynamic_closest_point.h"
+#include "metric/positions.h"
 #include "support.h"
 
 #include <doctest/doctest.h>
@@ -528,4 +529,17 @@ TEST_CASE("QueryGrid: distances and far queries") {
   CHECK(std::isinf(grid.distance(2)));
   CHECK_THROWS_AS(grid.set_distance(4, 1.0), msdm::Error);
   CHECK_THROWS_AS(QueryGrid({Vec3(0, std::nan(""), 0)}, 0.0, 0.0), msdm::Error);
+}
+
+TEST_CASE("first_at_position: the first point at each position, -0 and +0 the same or apart") {
+  // The projection tracker searches each position once (signed zeros apart:
+  // an answer computed from -0 may differ in the sign of a zero from one
+  // computed from +0); mesh loading counts duplicates with them together.
+  const std::vector<Vec3> p = {Vec3(1, 2, 3), Vec3(0.0, 1, 1), Vec3(1, 2, 3), Vec3(-0.0, 1, 1),
+                               Vec3(1, 2, 3 + 1e-15), Vec3(0.0, 1, 1), Vec3(1, 2, 3)};
+  const std::vector<std::uint32_t> together = msdm::first_at_position(p);
+  CHECK(together == std::vector<std::uint32_t>{0, 1, 0, 1, 4, 1, 0});
+  const std::vector<std::uint32_t> apart = msdm::first_at_position(p, true);
+  CHECK(apart == std::vector<std::uint32_t>{0, 1, 0, 3, 4, 1, 0});
+  CHECK(msdm::first_at_position(std::vector<Vec3>{}).empty());
 }
