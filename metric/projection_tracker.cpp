@@ -157,55 +157,46 @@ bool ProjectionTracker::update(const std::vector<int>& faces, std::vector<int>& 
         candidates.push_back(q);
       }
   };
+  constexpr double kInf = std::numeric_limits<double>::infinity();
   for (int f : faces) {
-    Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
-    Vec3 hi = -lo;
-    bool any = false;
-    // A wide face (a spike from a pile) before or after the change: the
-    // queries near each of its two triangles, not all of the box's.
-    std::array<Vec3, 3> old_corners;
+    const bool was = index_->indexed(f), now = f < int(alive_.size()) && alive_[f];
+    Vec3 lo = Vec3::Constant(kInf), hi = -lo, nlo = lo, nhi = hi;
+    std::array<Vec3, 3> old_corners, corners;
     bool old_wide = false, new_wide = false;
-    const bool was_indexed = index_->indexed(f);
-    if (was_indexed) {
+    if (was) {
       index_->face_box(f, lo, hi);
       if (box_.on_face(lo) || box_.on_face(hi)) box_touched = true;
       old_wide = index_->wide_corners(f, old_corners);
       index_->remove_face(f);
       if (j.open) j.ops.push_back({false, f});
-      any = true;
     }
-    if (f < int(alive_.size()) && alive_[f]) {
+    if (now) {
       index_->insert_face(f);
       if (j.open) j.ops.push_back({true, f});
-      Vec3 nlo, nhi;
       index_->face_box(f, nlo, nhi);
       if (!box_.contains(nlo) || !box_.contains(nhi) || box_.on_face(nlo) || box_.on_face(nhi)) box_touched = true;
-      std::array<Vec3, 3> corners;
       new_wide = index_->wide_corners(f, corners);
-      if (old_wide && !new_wide)  // not kept by the index: the geometry just indexed
-        for (int k = 0; k < 3; ++k) corners[k] = target_.points[target_.triangles[f][k]];
-      if (old_wide || new_wide) {
-        grid_->affected(corners, near_);
-        add();
-      } else {
-        lo = lo.cwiseMin(nlo);
-        hi = hi.cwiseMax(nhi);
-      }
-      any = true;
     }
-    if (old_wide || new_wide) {
-      if (old_wide) {
-        grid_->affected(old_corners, near_);
-        add();
-      } else if (was_indexed) {  // the old triangle, not wide: its box
-        grid_->affected(lo, hi, near_);
+    if (!old_wide && !new_wide) {  // one box holding both geometries
+      if (was || now) {
+        grid_->affected(lo.cwiseMin(nlo), hi.cwiseMax(nhi), near_);
         add();
       }
       continue;
     }
-    if (!any) continue;
-    grid_->affected(lo, hi, near_);
-    add();
+    // A wide face (a spike from a pile) before or after the change: the
+    // queries near each of its two triangles, not all of its boxes'.
+    if (was) {
+      if (old_wide) grid_->affected(old_corners, near_);
+      else grid_->affected(lo, hi, near_);
+      add();
+    }
+    if (now) {
+      if (!new_wide)  // not kept by the index: the geometry just indexed
+        for (int k = 0; k < 3; ++k) corners[k] = target_.points[target_.triangles[f][k]];
+      grid_->affected(corners, near_);
+      add();
+    }
   }
   if (box_touched) {
     const ClosestPointTolerance now = closest_point_tolerance(target_.points, target_.triangles, alive_);

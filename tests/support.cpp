@@ -135,6 +135,13 @@ Mesh add_noise(const Mesh& mesh, double amplitude, unsigned seed) {
   return out;
 }
 
+Mesh pile_vertices(const Mesh& mesh, int every) {
+  Mesh out = mesh;
+  const Mesh::Point apex = out.point(Mesh::VertexHandle(0));
+  for (int v = every; v < int(out.n_vertices()); v += every) out.set_point(Mesh::VertexHandle(v), apex);
+  return out;
+}
+
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream ss;

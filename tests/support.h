@@ -45,6 +45,11 @@ void append_moved(Mesh& mesh, const Mesh& part, const Mesh::Point& shift);
 /// [-amplitude, amplitude] (fixed seed).
 Mesh add_noise(const Mesh& mesh, double amplitude, unsigned seed);
 
+/// Copy of `mesh` with every `every`-th vertex from index `every` on moved
+/// onto vertex 0 (a writer's pile: each keeps its ring, so its faces become
+/// spikes from that point to the rest of the surface).
+Mesh pile_vertices(const Mesh& mesh, int every);
+
 /// Writes `mesh` to `path` as an OBJ triangle soup: every face on three
 /// vertices of its own (17 significant digits), in face order.
 void write_soup_obj(const Mesh& mesh, const std::string& path);

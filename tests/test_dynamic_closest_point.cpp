@@ -229,11 +229,7 @@ void edit_and_compare(Soup s, double step, unsigned seed, int batches, int edits
 
 // A sphere with every fourth vertex moved onto vertex 0 (a writer's pile):
 // their faces are spikes from that point to the rest of the surface.
-Soup piled_sphere(int level) {
-  Soup s = soup_of(msdm::test::make_sphere(1.0, level));
-  for (std::size_t v = 4; v < s.points.size(); v += 4) s.points[v] = s.points[0];
-  return s;
-}
+Soup piled_sphere(int level) { return soup_of(msdm::test::pile_vertices(msdm::test::make_sphere(1.0, level), 4)); }
 
 int wide_faces(const DynamicClosestPoint& index, const Soup& s) {
   int n = 0;

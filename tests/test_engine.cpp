@@ -252,10 +252,8 @@ TEST_CASE("engine: vertices piled at one point: exact, and an edit walks the win
   // as changed, 649 with the unchanged ones left out, 48 once the crowded
   // radius queries follow the surface (SurfaceReach); the sphere itself 45.
   const Mesh sphere = test::make_sphere(1.0, 4);  // 2,562 vertices
-  Mesh piled = sphere;
-  const Mesh::Point apex = piled.point(Mesh::VertexHandle(0));
-  int pile = 1;
-  for (int v = 4; v < int(piled.n_vertices()); v += 4, ++pile) piled.set_point(Mesh::VertexHandle(v), apex);
+  const Mesh piled = test::pile_vertices(sphere, 4);
+  const int pile = 1 + (int(sphere.n_vertices()) - 1) / 4;
   const double sound = random_edits(sphere, sphere, 300, 50, 0.004, 29);
   const double walked = random_edits(piled, piled, 300, 50, 0.004, 29);
   MESSAGE("windows walked per edit: " << sound << " on the sphere, " << walked << " with a pile of " << pile);
