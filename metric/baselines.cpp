@@ -157,8 +157,8 @@ HausdorffResult hausdorff(const Surface& reference, const Surface& test, const S
   const double diagonal = reference_diagonal(reference, "hausdorff");
   if (reference.face_count() == 0) throw Error("hausdorff: the reference has no triangle");
   if (test.face_count() == 0) throw Error("hausdorff: the test mesh has no triangle");
-  const ClosestPointIndex reference_index(reference);
-  const ClosestPointIndex test_index(test);
+  const ClosestPointIndex reference_index(reference, options.threads);
+  const ClosestPointIndex test_index(test, options.threads);
 
   const Accumulator forward = sample_distances(test, reference_index, options);
   const Accumulator backward = sample_distances(reference, test_index, options);

@@ -728,12 +728,14 @@ ClosestPointTolerance closest_point_tolerance(const std::vector<Vec3>& points,
   return out;
 }
 
-ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std::vector<std::array<int, 3>>& triangles)
-    : ClosestPointIndex(points, triangles, closest_point_tolerance(points, triangles)) {}
+ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std::vector<std::array<int, 3>>& triangles,
+                                     int threads)
+    : ClosestPointIndex(points, triangles, closest_point_tolerance(points, triangles), threads) {}
 
 ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std::vector<std::array<int, 3>>& triangles,
-                                     const ClosestPointTolerance& tolerance)
+                                     const ClosestPointTolerance& tolerance, int threads)
     : impl_(std::make_unique<Impl>()) {
+  const int n_threads = resolve_threads(threads);
   if (!(tolerance.absolute_tolerance >= 0.0 && tolerance.absolute_tolerance < std::numeric_limits<double>::infinity() &&
         tolerance.slack >= 0.0 && tolerance.slack < std::numeric_limits<double>::infinity()))
     throw Error("closest-point index: the tolerance and the slack must be finite and non-negative");
@@ -749,7 +751,7 @@ ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std:
     // bits), so that no array of them is needed meanwhile.
     std::vector<double> radius(nf);
     std::vector<char> is_flat(nf);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for num_threads(n_threads) schedule(static)
     for (std::int64_t f = 0; f < nf; ++f) {
       const Triangle t{points[triangles[f][0]], points[triangles[f][1]], points[triangles[f][2]]};
       Vec3 centre;
@@ -818,7 +820,7 @@ ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std:
       int index_bits = 1;
       while ((std::int64_t(1) << index_bits) < n) ++index_bits;
       std::vector<std::uint64_t> keys(n);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for num_threads(n_threads) schedule(static)
       for (std::int64_t i = 0; i < n; ++i) {
         const auto& t = triangles[list[i]];
         const Vec3 centroid = (points[t[0]] + points[t[1]] + points[t[2]]) / 3.0;
@@ -832,7 +834,7 @@ ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std:
       cls->centres.resize(3 * n);
       cls->members.resize(n);
       double max_radius = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : max_radius)
+#pragma omp parallel for num_threads(n_threads) schedule(static) reduction(max : max_radius)
       for (std::int64_t i = 0; i < n; ++i) {
         const int f = list[keys[i] & index_mask];
         const Triangle t{points[triangles[f][0]], points[triangles[f][1]], points[triangles[f][2]]};
@@ -857,8 +859,8 @@ ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std:
                    [](const auto& x, const auto& y) { return x->members.size() > y->members.size(); });
 }
 
-ClosestPointIndex::ClosestPointIndex(const Surface& surface)
-    : ClosestPointIndex(surface.points, surface.triangles) {}
+ClosestPointIndex::ClosestPointIndex(const Surface& surface, int threads)
+    : ClosestPointIndex(surface.points, surface.triangles, threads) {}
 
 ClosestPointIndex::~ClosestPointIndex() = default;
 ClosestPointIndex::ClosestPointIndex(ClosestPointIndex&&) noexcept = default;

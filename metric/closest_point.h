@@ -96,14 +96,16 @@ inline SurfacePoint pick_tie_winner(const std::vector<ClosestCandidate>& candida
 /// (relative) of the minimum, the one with the lowest face index wins.
 class ClosestPointIndex {
  public:
-  ClosestPointIndex(const std::vector<Vec3>& points, const std::vector<std::array<int, 3>>& triangles);
-  explicit ClosestPointIndex(const Surface& surface);
+  /// Built with `threads` threads (<= 0: all cores; the index is the same).
+  ClosestPointIndex(const std::vector<Vec3>& points, const std::vector<std::array<int, 3>>& triangles,
+                    int threads = 0);
+  explicit ClosestPointIndex(const Surface& surface, int threads = 0);
   /// Same, with the given search constants instead of
   /// closest_point_tolerance(points, triangles) (e.g. those of a larger
   /// surface this one is a part of). Throws Error as the constructor above,
   /// and on a negative or non-finite tolerance or slack.
   ClosestPointIndex(const std::vector<Vec3>& points, const std::vector<std::array<int, 3>>& triangles,
-                    const ClosestPointTolerance& tolerance);
+                    const ClosestPointTolerance& tolerance, int threads = 0);
   ~ClosestPointIndex();
   ClosestPointIndex(ClosestPointIndex&&) noexcept;
   ClosestPointIndex& operator=(ClosestPointIndex&&) noexcept;

@@ -715,7 +715,7 @@ MsdmResult msdm(const Surface& x, const Surface& y, const MsdmOptions& opt) {
 
   const int nv = int(x.vertex_count());
   std::vector<SurfacePoint> proj;
-  if (opt.project) proj = closest_points(ClosestPointIndex(y), x.points, threads, &x.locality);
+  if (opt.project) proj = closest_points(ClosestPointIndex(y, threads), x.points, threads, &x.locality);
 
   MsdmResult res;
   res.local.assign(nv, 0.0);

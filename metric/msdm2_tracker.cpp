@@ -104,7 +104,7 @@ void Msdm2Tracker::full_evaluation() {
   // the search structure lives only while the projections are made (peak
   // memory).
   m.face.assign(nv, -1);
-  if (!m.index) m.index = std::make_unique<ClosestPointIndex>(r);
+  if (!m.index) m.index = std::make_unique<ClosestPointIndex>(r, threads);
   {
     std::vector<WindowPoint>& point = win.points();
     const ClosestPointIndex& index = *m.index;

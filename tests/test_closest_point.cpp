@@ -290,18 +290,21 @@ TEST_CASE("ClosestPointIndex: isolated vertices are ignored, bad input is refuse
   CHECK_THROWS_AS(ClosestPointIndex(points, Triangles{{0, 1, int(points.size())}}), msdm::Error);
 }
 
-TEST_CASE("closest_points does not depend on the thread count") {
+TEST_CASE("closest_points does not depend on the thread count, of the queries or of the index's build") {
   const msdm::Surface s = surface_of(msdm::test::add_noise(msdm::test::make_sphere(1.0, 4), 0.003, 3));
-  const ClosestPointIndex index(s);
+  const ClosestPointIndex index(s, 1);
   auto queries = near_surface(s.points, s.triangles, 20000, 0.02, 31);
   const auto one = msdm::closest_points(index, queries, 1);
   for (int threads : {2, 3, 0}) {
-    const auto other = msdm::closest_points(index, queries, threads);
-    int differ = 0;
-    for (std::size_t i = 0; i < queries.size(); ++i)
-      differ += !(one[i].face == other[i].face && one[i].distance == other[i].distance &&
-                  one[i].point == other[i].point);
-    CHECK(differ == 0);
+    const ClosestPointIndex built_so(s, threads);
+    for (const ClosestPointIndex* searched : {&index, &built_so}) {
+      const auto other = msdm::closest_points(*searched, queries, threads);
+      int differ = 0;
+      for (std::size_t i = 0; i < queries.size(); ++i)
+        differ += !(one[i].face == other[i].face && one[i].distance == other[i].distance &&
+                    one[i].point == other[i].point);
+      CHECK(differ == 0);
+    }
   }
 }
 
