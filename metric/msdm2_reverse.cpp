@@ -194,7 +194,7 @@ void Msdm2ReverseTracker::update(const SurfaceEdit& edit, const std::vector<int>
       for (int k = r.adj_begin[q]; k < r.adj_end[q]; ++k) ru.add(r.adj_target[k]);
     std::vector<int>& w_list = m.list_w;
     ru.start(r.vertex_count(), w_list);
-    for (int q : read) m.r_reach.add_near(m.r_grid, r, q, m.rw[s] * kQueryReach, ru);
+    m.r_reach.add_near_all(m.r_grid, r, read, m.rw[s] * kQueryReach, ru);
     for (int v : w_list) win.mark(v, s);
   }
   for (int q : moved) m.is_moved[q] = 0;

@@ -226,7 +226,7 @@ void Msdm2Tracker::update(const SurfaceEdit& edit) {
     std::vector<int>& w_list = m.list_w;
     u.start(d.vertex_count(), w_list);
     const double reach = m.rw[s] * kQueryReach;
-    for (int v : c_list) near.add_near(grid, d, v, reach, u);
+    near.add_near_all(grid, d, c_list, reach, u);
     for (const Vec3& p : edit.old_positions) near.add_near_old(grid, p, reach, d.points, u);
     for (int v : edit.removed) {
       near.add_near_old(grid, d.points[v], reach, d.points, u);

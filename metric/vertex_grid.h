@@ -25,8 +25,14 @@ class VertexGrid {
              double cell) {
     origin_ = box.min;
     const Vec3 extent = box.max - box.min;
-    // At most ~4M cells: a larger cell only makes queries test more vertices.
-    const double volume_cells = 4.0e6;
+    // At most 8 cells per vertex (and ~4M): a query then walks cells held in
+    // the caches. A grid much finer than the vertices (a coarse mesh, whose
+    // windows hold a few vertices each) is mostly empty cells, and each
+    // query's walk through them missed the caches (bimba: 1M cells for 8,857
+    // vertices; a what-if's queries took a fifth of its time).
+    std::size_t n_present = 0;
+    for (std::size_t v = 0; v < points.size(); ++v) n_present += present[v] != 0;
+    const double volume_cells = std::min(4.0e6, std::max(4096.0, 8.0 * double(n_present)));
     double c = std::max(cell, 1e-300);
     for (;;) {
       for (int k = 0; k < 3; ++k) dims_[k] = std::max(1, int(std::ceil(extent[k] / c)) + 1);
@@ -63,33 +69,42 @@ class VertexGrid {
   bool contains(int v) const { return cell_[v] >= 0; }
   template <class F>
   void for_each_near(const Vec3& centre, double radius, const std::vector<Vec3>& points, F&& f) const {
-    int lo[3], hi[3];
-    cells_of(centre, radius, lo, hi);
     const double r2 = radius * radius;
-    for (int z = lo[2]; z <= hi[2]; ++z)
-      for (int y = lo[1]; y <= hi[1]; ++y)
-        for (int x = lo[0]; x <= hi[0]; ++x)
-          for (int v = head_[(std::size_t(z) * dims_[1] + y) * dims_[0] + x]; v >= 0; v = next_[v])
-            if ((points[v] - centre).squaredNorm() <= r2) f(v);
+    for_each_in_box(centre, centre, radius, [&](int v) {
+      if ((points[v] - centre).squaredNorm() <= r2) f(v);
+    });
   }
 
   /// How many vertices for_each_near(centre, radius) would test: those of
   /// the cells its box overlaps.
-  std::size_t candidates(const Vec3& centre, double radius) const {
-    int lo[3], hi[3];
-    cells_of(centre, radius, lo, hi);
+  std::size_t candidates(const Vec3& centre, double radius) const { return candidates(centre, centre, radius); }
+
+  /// Every vertex of the cells that the box [lo - margin, hi + margin]
+  /// overlaps (a superset of the vertices in it), and how many they are.
+  template <class F>
+  void for_each_in_box(const Vec3& lo, const Vec3& hi, double margin, F&& f) const {
+    int a[3], b[3];
+    cells_of(lo, hi, margin, a, b);
+    for (int z = a[2]; z <= b[2]; ++z)
+      for (int y = a[1]; y <= b[1]; ++y)
+        for (int x = a[0]; x <= b[0]; ++x)
+          for (int v = head_[(std::size_t(z) * dims_[1] + y) * dims_[0] + x]; v >= 0; v = next_[v]) f(v);
+  }
+  std::size_t candidates(const Vec3& lo, const Vec3& hi, double margin) const {
+    int a[3], b[3];
+    cells_of(lo, hi, margin, a, b);
     std::size_t n = 0;
-    for (int z = lo[2]; z <= hi[2]; ++z)
-      for (int y = lo[1]; y <= hi[1]; ++y)
-        for (int x = lo[0]; x <= hi[0]; ++x) n += std::size_t(count_[(std::size_t(z) * dims_[1] + y) * dims_[0] + x]);
+    for (int z = a[2]; z <= b[2]; ++z)
+      for (int y = a[1]; y <= b[1]; ++y)
+        for (int x = a[0]; x <= b[0]; ++x) n += std::size_t(count_[(std::size_t(z) * dims_[1] + y) * dims_[0] + x]);
     return n;
   }
 
  private:
-  void cells_of(const Vec3& centre, double radius, int lo[3], int hi[3]) const {
+  void cells_of(const Vec3& lo, const Vec3& hi, double margin, int a[3], int b[3]) const {
     for (int k = 0; k < 3; ++k) {
-      lo[k] = clamp_index(k, (centre[k] - radius - origin_[k]) * inv_cell_);
-      hi[k] = clamp_index(k, (centre[k] + radius - origin_[k]) * inv_cell_);
+      a[k] = clamp_index(k, (lo[k] - margin - origin_[k]) * inv_cell_);
+      b[k] = clamp_index(k, (hi[k] + margin - origin_[k]) * inv_cell_);
     }
   }
   int clamp_index(int k, double t) const {

@@ -4,10 +4,12 @@
 #include "metric/mesh_io.h"
 #include "metric/msdm.h"
 #include "metric/msdm2.h"
+#include "metric/tracker_support.h"
 #include "support.h"
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -443,4 +445,52 @@ TEST_CASE("engine: MSDM, zero self-distance; a moved vertex raises it; moving it
   working.point(Mesh::VertexHandle(10)) = p;
   engine.moved({10});
   CHECK(engine.value() == zero);
+}
+
+TEST_CASE("radius queries from many centres at once give the vertices of the queries centre by centre") {
+  // SurfaceReach::add_near_all answers the centres an edit reached in one
+  // pass over the grid's cells (with two distance shortcuts), or centre by
+  // centre where crowded; it must list exactly the vertices that add_near()
+  // of every centre lists: the trackers' windows and regions to recompute.
+  const Mesh sphere = test::add_noise(test::make_sphere(1.0, 4), 0.002, 5);  // 2,562 vertices
+  const Mesh piled = test::pile_vertices(sphere, 4);
+  std::mt19937 rng(43);
+  int union_cases = 0, crowded_cases = 0, cases = 0;
+  for (const Mesh* mesh : {&sphere, &piled}) {
+    const Surface s = Surface::from_mesh(*mesh);
+    for (double cell : {0.02, 0.05, 0.15}) {
+      SurfaceGrid grid;
+      grid.build(s, cell);
+      SurfaceReach one_by_one, together;
+      UniqueList u1, u2;
+      std::vector<int> expected, got, centres;
+      for (int trial = 0; trial < 60; ++trial) {
+        // A cluster of centres: vertices within `spread` of a random one (as
+        // an edit's changed vertices and their rings), sometimes with a far
+        // one (scattered centres).
+        const int seed = std::uniform_int_distribution<int>(0, int(s.vertex_count()) - 1)(rng);
+        const double spread = std::uniform_real_distribution<double>(0.0, 2.0 * cell)(rng);
+        const double radius = cell * std::uniform_real_distribution<double>(0.3, 2.5)(rng);
+        centres.clear();
+        for (int v = 0; v < int(s.vertex_count()); ++v)
+          if ((s.points[v] - s.points[seed]).norm() <= spread) centres.push_back(v);
+        if (trial % 5 == 0) centres.push_back(std::uniform_int_distribution<int>(0, int(s.vertex_count()) - 1)(rng));
+        BoxBuilder box;
+        for (int v : centres) box.add(s.points[v]);
+        (grid.grid().candidates(box.box.min, box.box.max, radius) <= kCrowdedQuery ? union_cases : crowded_cases)++;
+        u1.start(s.vertex_count(), expected);
+        for (int v : centres) one_by_one.add_near(grid.grid(), s, v, radius, u1);
+        u2.start(s.vertex_count(), got);
+        together.add_near_all(grid.grid(), s, centres, radius, u2);
+        std::sort(expected.begin(), expected.end());
+        std::sort(got.begin(), got.end());
+        CHECK(got == expected);
+        ++cases;
+      }
+    }
+  }
+  MESSAGE(cases << " queries: " << union_cases << " answered as one union, " << crowded_cases
+                << " with more than kCrowdedQuery vertices around them");
+  CHECK(union_cases > 20);
+  CHECK(crowded_cases > 20);
 }
