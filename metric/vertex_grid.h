@@ -25,14 +25,17 @@ class VertexGrid {
              double cell) {
     origin_ = box.min;
     const Vec3 extent = box.max - box.min;
-    // At most 8 cells per vertex (and ~4M): a query then walks cells held in
+    // At most 2 cells per vertex (and ~4M): a query then walks cells held in
     // the caches. A grid much finer than the vertices (a coarse mesh, whose
     // windows hold a few vertices each) is mostly empty cells, and each
     // query's walk through them missed the caches (bimba: 1M cells for 8,857
-    // vertices; a what-if's queries took a fifth of its time).
+    // vertices; a what-if's queries took a fifth of its time). Measured
+    // (bimba simplify to 25 %, 1 thread): 32 cells per vertex 3.49-3.54 s,
+    // 8: 3.39-3.44 s, 2: 3.22-3.30 s, 1: 3.22-3.24 s; the 112k dragon's
+    // engine updates the same from 1 to 8.
     std::size_t n_present = 0;
     for (std::size_t v = 0; v < points.size(); ++v) n_present += present[v] != 0;
-    const double volume_cells = std::min(4.0e6, std::max(4096.0, 8.0 * double(n_present)));
+    const double volume_cells = std::min(4.0e6, std::max(4096.0, 2.0 * double(n_present)));
     double c = std::max(cell, 1e-300);
     for (;;) {
       for (int k = 0; k < 3; ++k) dims_[k] = std::max(1, int(std::ceil(extent[k] / c)) + 1);
