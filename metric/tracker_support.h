@@ -91,26 +91,24 @@ class SurfaceReach {
     add_flooded(grid, s, v, radius, u);
   }
   /// add_near() of every vertex of `centres` (vertices close together: what
-  /// an edit reached), the same vertices, with the grid's cells visited
-  /// once for them all rather than once per centre (their boxes overlap
-  /// almost wholly, and on a coarse mesh most of their cells are empty).
-  /// When the cells around them all hold at most kCrowdedQuery vertices, so
-  /// do each one's (its cells are among them): the grid answers for every
-  /// centre. Otherwise each centre is looked at as add_near() does, and
-  /// those the grid answers are answered together. Together: one pass over
-  /// the cells around them; a vertex farther than radius + rho from the
-  /// centres' box centre (rho: the farthest centre from it), or farther
-  /// than radius from their box, is near none of them, one within
-  /// radius - rho of it is near all; the others are tested centre by
-  /// centre, exactly as for_each_near() tests them.
+  /// an edit reached), the same vertices, with the grid's cells walked once
+  /// for them all (VertexGrid::for_each_near_any) rather than once per
+  /// centre: their boxes overlap almost wholly, and on a coarse mesh most of
+  /// their cells are empty. When the cells around them all hold at most
+  /// kCrowdedQuery vertices, so do each one's (its cells are among them):
+  /// the grid answers for every centre. Otherwise each centre is looked at
+  /// as add_near() does, and those the grid answers are answered together.
   void add_near_all(const VertexGrid& grid, const Surface& s, const std::vector<int>& centres, double radius,
                     UniqueList& u) {
     if (centres.empty()) return;
+    auto add = [&u](int q) { u.add(q); };
     BoxBuilder all;
     for (int v : centres) all.add(s.points[v]);
     const std::size_t total = grid.candidates(all.box.min, all.box.max, radius);
     if (total <= kCrowdedQuery) {
-      add_grid_union(grid, s, centres, all.box, radius, u);
+      grid.for_each_near_any(
+          centres.size(), [&](std::size_t i) -> const Vec3& { return s.points[centres[i]]; }, all.box, radius, total,
+          s.points, add);
       return;
     }
     by_grid_.clear();
@@ -127,12 +125,9 @@ class SurfaceReach {
       own += candidates;
     }
     if (by_grid_.empty()) return;
-    if (grid.candidates(box.box.min, box.box.max, radius) > own) {
-      // Scattered centres: their own boxes hold fewer vertices than the box around them all.
-      for (int v : by_grid_) u.add_near(grid, s.points[v], radius, s.points);
-      return;
-    }
-    add_grid_union(grid, s, by_grid_, box.box, radius, u);
+    grid.for_each_near_any(
+        by_grid_.size(), [&](std::size_t i) -> const Vec3& { return s.points[by_grid_[i]]; }, box.box, radius, own,
+        s.points, add);
   }
   /// Adds to `u` the centres of the regions of radius `radius` on s that
   /// can read what `edit` changed: those near its moved and rewired
@@ -156,38 +151,6 @@ class SurfaceReach {
   }
 
  private:
-  /// The union of for_each_near(p, radius) over the positions p of
-  /// `centres`, whose box is `box`, in one pass over the cells (see
-  /// add_near_all).
-  static void add_grid_union(const VertexGrid& grid, const Surface& s, const std::vector<int>& centres,
-                             const BoundingBox& box, double radius, UniqueList& u) {
-    if (centres.size() == 1) {
-      u.add_near(grid, s.points[centres[0]], radius, s.points);
-      return;
-    }
-    const Vec3 g = 0.5 * (box.min + box.max);
-    double rho = 0.0;
-    for (int v : centres) rho = std::max(rho, (s.points[v] - g).norm());
-    const double r2 = radius * radius;
-    // Margins for the rounding of the norms: the shortcuts decide only
-    // where every centre's own test would decide the same.
-    const double far = (radius + rho) * (1.0 + 1e-9), far2 = far * far, beyond2 = r2 * (1.0 + 1e-9);
-    const double inner = radius - rho - 1e-9 * (radius + rho), inner2 = inner > 0.0 ? inner * inner : -1.0;
-    grid.for_each_in_box(box.min, box.max, radius, [&](int q) {
-      const Vec3& x = s.points[q];
-      const double dg = (x - g).squaredNorm();
-      if (dg > far2 || (x - x.cwiseMax(box.min).cwiseMin(box.max)).squaredNorm() > beyond2) return;
-      if (dg <= inner2) {
-        u.add(q);
-        return;
-      }
-      for (int v : centres)
-        if ((x - s.points[v]).squaredNorm() <= r2) {
-          u.add(q);
-          return;
-        }
-    });
-  }
   /// The vertices of the last flood (from v) within `radius` of v and in the grid.
   void add_flooded(const VertexGrid& grid, const Surface& s, int v, double radius, UniqueList& u) const {
     const Vec3& p = s.points[v];

@@ -78,6 +78,46 @@ class VertexGrid {
     });
   }
 
+  /// f(v) for every vertex v that for_each_near(query(i), radius) gives for
+  /// some i < n (once or more), `box` the queries' bounding box. Queries
+  /// close together (what one edit reached) overlap almost wholly, so their
+  /// cells are walked once for them all: a vertex farther than radius + rho
+  /// from the box centre (rho: the farthest query from it), or farther than
+  /// radius from the box, is near none of them, one within radius - rho of
+  /// it near all (margins for the rounding of the norms), and the others are
+  /// tested query by query, exactly as for_each_near() tests them. When the
+  /// cells around them all hold more vertices than `own` (the candidates()
+  /// of the queries, added up: scattered queries), each is answered alone.
+  template <class Query, class F>
+  void for_each_near_any(std::size_t n, Query&& query, const BoundingBox& box, double radius, std::size_t own,
+                         const std::vector<Vec3>& points, F&& f) const {
+    if (n == 0) return;
+    if (n == 1 || candidates(box.min, box.max, radius) > own) {
+      for (std::size_t i = 0; i < n; ++i) for_each_near(query(i), radius, points, f);
+      return;
+    }
+    const Vec3 g = 0.5 * (box.min + box.max);
+    double rho = 0.0;
+    for (std::size_t i = 0; i < n; ++i) rho = std::max(rho, (query(i) - g).norm());
+    const double r2 = radius * radius;
+    const double far = (radius + rho) * (1.0 + 1e-9), far2 = far * far, beyond2 = r2 * (1.0 + 1e-9);
+    const double inner = radius - rho - 1e-9 * (radius + rho), inner2 = inner > 0.0 ? inner * inner : -1.0;
+    for_each_in_box(box.min, box.max, radius, [&](int v) {
+      const Vec3& x = points[v];
+      const double dg = (x - g).squaredNorm();
+      if (dg > far2 || (x - x.cwiseMax(box.min).cwiseMin(box.max)).squaredNorm() > beyond2) return;
+      if (dg <= inner2) {
+        f(v);
+        return;
+      }
+      for (std::size_t i = 0; i < n; ++i)
+        if ((x - query(i)).squaredNorm() <= r2) {
+          f(v);
+          return;
+        }
+    });
+  }
+
   /// How many vertices for_each_near(centre, radius) would test: those of
   /// the cells its box overlaps.
   std::size_t candidates(const Vec3& centre, double radius) const { return candidates(centre, centre, radius); }

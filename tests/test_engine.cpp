@@ -485,6 +485,27 @@ TEST_CASE("radius queries from many centres at once give the vertices of the que
         std::sort(expected.begin(), expected.end());
         std::sort(got.begin(), got.end());
         CHECK(got == expected);
+        // The grid's own union walk, from positions that are not its
+        // vertices (MSDM's window centres are projections): the vertices of
+        // for_each_near() of each.
+        std::vector<Vec3> queries;
+        std::uniform_real_distribution<double> jitter(-0.5 * cell, 0.5 * cell);
+        for (int v : centres) queries.push_back(s.points[v] + Vec3(jitter(rng), jitter(rng), jitter(rng)));
+        BoxBuilder qbox;
+        std::size_t own = 0;
+        for (const Vec3& q : queries) {
+          qbox.add(q);
+          own += grid.grid().candidates(q, radius);
+        }
+        u1.start(s.vertex_count(), expected);
+        for (const Vec3& q : queries) u1.add_near(grid.grid(), q, radius, s.points);
+        u2.start(s.vertex_count(), got);
+        grid.grid().for_each_near_any(
+            queries.size(), [&](std::size_t i) -> const Vec3& { return queries[i]; }, qbox.box, radius, own, s.points,
+            [&](int q) { u2.add(q); });
+        std::sort(expected.begin(), expected.end());
+        std::sort(got.begin(), got.end());
+        CHECK(got == expected);
         ++cases;
       }
     }
