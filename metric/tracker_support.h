@@ -82,13 +82,8 @@ class SurfaceReach {
   /// Adds to `u` the vertices of `grid` within `radius` of s.points[v], or
   /// (crowded) those of them a flood from v reaches.
   void add_near(const VertexGrid& grid, const Surface& s, int v, double radius, UniqueList& u) {
-    const Vec3& p = s.points[v];
-    const std::size_t candidates = grid.candidates(p, radius);
-    if (candidates <= kCrowdedQuery || !flood(s, v, 2.0 * radius, candidates / 8)) {
-      u.add_near(grid, p, radius, s.points);
-      return;
-    }
-    add_flooded(grid, s, v, radius, u);
+    std::size_t candidates = 0;
+    if (!answered_by_flood(grid, s, v, radius, u, candidates)) u.add_near(grid, s.points[v], radius, s.points);
   }
   /// add_near() of every vertex of `centres` (vertices close together: what
   /// an edit reached), the same vertices, with the grid's cells walked once
@@ -115,11 +110,8 @@ class SurfaceReach {
     BoxBuilder box;
     std::size_t own = 0;  // vertices of the grid-answered centres' own boxes, together
     for (int v : centres) {
-      const std::size_t candidates = grid.candidates(s.points[v], radius);
-      if (candidates > kCrowdedQuery && flood(s, v, 2.0 * radius, candidates / 8)) {
-        add_flooded(grid, s, v, radius, u);
-        continue;
-      }
+      std::size_t candidates = 0;
+      if (answered_by_flood(grid, s, v, radius, u, candidates)) continue;
       by_grid_.push_back(v);
       box.add(s.points[v]);
       own += candidates;
@@ -151,12 +143,20 @@ class SurfaceReach {
   }
 
  private:
-  /// The vertices of the last flood (from v) within `radius` of v and in the grid.
-  void add_flooded(const VertexGrid& grid, const Surface& s, int v, double radius, UniqueList& u) const {
+  /// add_near()'s crowded case: where v's cells hold more than
+  /// kCrowdedQuery vertices (`candidates`, set either way) and the flood from
+  /// v visits fewer than an eighth of them, adds the flood's vertices within
+  /// `radius` of v and in the grid, and returns true; else the grid answers
+  /// (false, nothing added).
+  bool answered_by_flood(const VertexGrid& grid, const Surface& s, int v, double radius, UniqueList& u,
+                         std::size_t& candidates) {
     const Vec3& p = s.points[v];
+    candidates = grid.candidates(p, radius);
+    if (candidates <= kCrowdedQuery || !flood(s, v, 2.0 * radius, candidates / 8)) return false;
     const double r2 = radius * radius;
     for (int q : visited_)
       if ((s.points[q] - p).squaredNorm() <= r2 && grid.contains(q)) u.add(q);
+    return true;
   }
   /// Floods from v through vertices within `reach` of it into visited_;
   /// false as soon as it visits more than `budget`.
