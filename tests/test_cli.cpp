@@ -6,6 +6,7 @@
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <vector>
@@ -378,4 +379,23 @@ TEST_CASE("--weld joins a triangle soup's seams; without it the note names them"
   REQUIRE(test::run_tool("simplify \"" + soup + "\" \"" + stl + "\" --target-ratio 0.5 --order quadric --weld --json",
                          &out) == 0);
   CHECK(load_mesh(stl).n_vertices() == json::parse(out)["vertices"]["output"].get<std::size_t>());
+}
+
+TEST_CASE("the tool's huge-page hint (examples/msdm/huge_pages.cpp) changes no output") {
+  // A pair large enough for blocks of 2 MiB and more (the file's text, the
+  // mesh's halfedges), which take the hinted path; MSDM_HUGE_PAGES=0 turns it off.
+  const std::string ref = test::temp_path("cli_hp_ref.off"), noisy = test::temp_path("cli_hp_noisy.off");
+  save_mesh(ref, test::make_sphere(1.0, 6));
+  save_mesh(noisy, test::add_noise(test::make_sphere(1.0, 6), 0.002, 9));
+  REQUIRE(std::filesystem::file_size(ref) > (std::uintmax_t(2) << 20));
+  std::string on, off;
+  REQUIRE(test::run_tool("compare \"" + ref + "\" \"" + noisy + "\" --metric all --json", &on) == 0);
+  REQUIRE(::setenv("MSDM_HUGE_PAGES", "0", 1) == 0);
+  const int status = test::run_tool("compare \"" + ref + "\" \"" + noisy + "\" --metric all --json", &off);
+  ::unsetenv("MSDM_HUGE_PAGES");
+  REQUIRE(status == 0);
+  json a = json::parse(on), b = json::parse(off);
+  CHECK(a["values"]["msdm2"].get<double>() > 0.0);
+  CHECK(a["values"] == b["values"]);
+  CHECK(a["vertices"] == b["vertices"]);
 }
