@@ -1568,13 +1568,20 @@ std::vector<std::uint32_t> seam_roots(const FlatSoup& soup, const std::vector<st
     std::uint64_t positions;  // the first vertices at its two ends' positions, lower first
     std::uint32_t a, b;       // its own ends, in that order
   };
+  // Only edges with an end at a position other vertices share can be written
+  // on different vertices; the others (most of a mesh) are left out of the
+  // sort. Whether an edge is kept depends on its two positions only, so an
+  // edge's group below is kept whole or not at all, and a group left out
+  // joins nothing (its faces write the same two vertices).
+  std::vector<char> shared(first.size(), 0);
+  for (std::size_t v = 0; v < first.size(); ++v)
+    if (first[v] != v) shared[v] = shared[first[v]] = 1;
   std::vector<EdgeAt> edges;
-  edges.reserve(soup.corners.size());
   for_each_polygon(soup, [&](const std::vector<std::uint32_t>& corners) {
     if (corners.size() < 3) return;
     for (std::size_t k = 0; k < corners.size(); ++k) {
       std::uint32_t a = corners[k], b = corners[(k + 1) % corners.size()];
-      if (first[a] == first[b]) continue;
+      if (first[a] == first[b] || !(shared[a] || shared[b])) continue;
       if (first[a] > first[b]) std::swap(a, b);
       edges.push_back({(std::uint64_t(first[a]) << 32) | first[b], a, b});
     }
