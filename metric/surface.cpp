@@ -1,6 +1,7 @@
 #include "metric/surface.h"
 
 #include "metric/morton.h"
+#include "metric/parallel.h"
 
 #include <algorithm>
 #include <cmath>
@@ -88,8 +89,13 @@ Vec3 face_normal(const Mesh& mesh, Mesh::FaceHandle f, const std::vector<Vec3>& 
   return triangle_normal(points[t[0]], points[t[1]], points[t[2]]);
 }
 
-void append_ring(const Mesh& mesh, Mesh::VertexHandle v, const std::vector<Vec3>& points,
-                 std::vector<int>& targets, std::vector<double>& betas, const std::vector<Vec3>* face_normals) {
+namespace {
+
+/// v's ring, one call emit(q, beta) per outgoing halfedge v -> q in
+/// OpenMesh's order (SPEC curvature step 3: beta 0 on a boundary edge).
+template <class Emit>
+void for_each_ring_edge(const Mesh& mesh, Mesh::VertexHandle v, const std::vector<Vec3>& points,
+                        const std::vector<Vec3>* face_normals, Emit&& emit) {
   auto normal = [&](Mesh::FaceHandle f) {
     return face_normals ? (*face_normals)[f.idx()] : face_normal(mesh, f, points);
   };
@@ -97,14 +103,23 @@ void append_ring(const Mesh& mesh, Mesh::VertexHandle v, const std::vector<Vec3>
   const Vec3& p = points[v.idx()];
   for (auto h : mesh.voh_range(v)) {
     const int q = mesh.to_vertex_handle(h).idx();
-    targets.push_back(q);
     auto f2 = mesh.face_handle(h);                                 // face of p -> q
     auto f1 = mesh.face_handle(mesh.opposite_halfedge_handle(h));  // face of q -> p
     double beta = 0.0;
     if (f1.is_valid() && f2.is_valid())
       beta = edge_beta(normal(f1), normal(f2), points[q] - p);
-    betas.push_back(beta);
+    emit(q, beta);
   }
+}
+
+}  // namespace
+
+void append_ring(const Mesh& mesh, Mesh::VertexHandle v, const std::vector<Vec3>& points,
+                 std::vector<int>& targets, std::vector<double>& betas, const std::vector<Vec3>* face_normals) {
+  for_each_ring_edge(mesh, v, points, face_normals, [&](int q, double beta) {
+    targets.push_back(q);
+    betas.push_back(beta);
+  });
 }
 
 void collapsed_ring(const Mesh& mesh, Mesh::HalfedgeHandle h, Mesh::VertexHandle p, const std::vector<Vec3>& points,
@@ -205,7 +220,9 @@ std::string frame_mismatch(const BoundingBox& reference, const BoundingBox& test
 
 Surface Surface::from_mesh(const Mesh& mesh) {
   Surface s;
-  const std::size_t nv = mesh.n_vertices();
+  const int nv = int(mesh.n_vertices());
+  const int nf = int(mesh.n_faces());
+  const int threads = resolve_threads(0);
   s.points.resize(nv);
   for (auto v : mesh.vertices()) {
     const auto& p = mesh.point(v);
@@ -214,31 +231,48 @@ Surface Surface::from_mesh(const Mesh& mesh) {
   s.bbox = bounding_box(mesh);
   if (const std::string problem = coordinate_range_problem(s.bbox); !problem.empty()) throw Error("mesh: " + problem);
 
-  s.triangles.reserve(mesh.n_faces());
-  std::vector<Vec3> normals(mesh.n_faces(), Vec3::Zero());  // once per face, for the betas
+  s.triangles.reserve(nf);
   for (auto f : mesh.faces()) {
     if (mesh.status(f).deleted()) continue;
     std::array<int, 3> t{};
     int k = 0;
     for (auto v : mesh.fv_range(f)) t[k++] = v.idx();
     s.triangles.push_back(t);
-    normals[f.idx()] = triangle_normal(s.points[t[0]], s.points[t[1]], s.points[t[2]]);
+  }
+  std::vector<Vec3> normals(nf, Vec3::Zero());  // once per face, for the betas
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (int f = 0; f < nf; ++f) {
+    const Mesh::FaceHandle fh(f);
+    if (!mesh.status(fh).deleted()) normals[f] = face_normal(mesh, fh, s.points);
   }
 
+  // The rings in the locality order, as the loops read them: each vertex's
+  // slot from the valences, then the slots filled in parallel (the same
+  // arrays as appending them one by one).
+  s.locality = morton_order(nv, [&s](int i) -> const Vec3& { return s.points[i]; });
   s.adj_begin.assign(nv, 0);
   s.adj_end.assign(nv, 0);
-  std::size_t halfedges = 0;
-  for (auto v : mesh.vertices())
-    if (!mesh.status(v).deleted()) halfedges += mesh.valence(v);
-  s.adj_target.reserve(halfedges);
-  s.adj_beta.reserve(halfedges);
-  // The rings in the locality order, as the loops read them.
-  s.locality = morton_order(int(nv), [&s](int i) -> const Vec3& { return s.points[i]; });
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (int v = 0; v < nv; ++v) {
+    const Mesh::VertexHandle vh(v);
+    s.adj_end[v] = mesh.status(vh).deleted() ? 0 : int(mesh.valence(vh));
+  }
+  int halfedges = 0;
   for (int i : s.locality) {
-    const Mesh::VertexHandle v(i);
-    s.adj_begin[i] = int(s.adj_target.size());
-    append_ring(mesh, v, s.points, s.adj_target, s.adj_beta, &normals);
-    s.adj_end[i] = int(s.adj_target.size());
+    s.adj_begin[i] = halfedges;
+    halfedges += s.adj_end[i];
+    s.adj_end[i] = halfedges;
+  }
+  s.adj_target.resize(halfedges);
+  s.adj_beta.resize(halfedges);
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 4096)
+  for (int v = 0; v < nv; ++v) {
+    int k = s.adj_begin[v];
+    for_each_ring_edge(mesh, Mesh::VertexHandle(v), s.points, &normals, [&](int q, double beta) {
+      s.adj_target[k] = q;
+      s.adj_beta[k] = beta;
+      ++k;
+    });
   }
   return s;
 }

@@ -128,3 +128,44 @@ TEST_CASE("isolated vertices get curvature 0 and degenerate faces produce no NaN
   for (double v : k) CHECK(std::isfinite(v));
   CHECK(k[s.vertex_count() - 4] == 0.0);
 }
+
+TEST_CASE("Surface::from_mesh lays out each ring as append_ring gives it, in the locality order") {
+  // A noisy sphere with a hole (boundary edges, beta 0), an isolated vertex,
+  // and collapsed edges left in place (deleted elements, not collected).
+  Mesh m = test::add_noise(test::make_sphere(1.0, 4), 0.01, 3);
+  m.request_vertex_status();
+  m.request_edge_status();
+  m.request_face_status();
+  for (int f = 0; f < 6; ++f) m.delete_face(Mesh::FaceHandle(f * 97), false);
+  int collapsed = 0;
+  for (int e = 0; e < int(m.n_edges()) && collapsed < 20; e += 53) {
+    const auto h = m.halfedge_handle(Mesh::EdgeHandle(e), 0);
+    if (m.status(Mesh::EdgeHandle(e)).deleted() || !m.is_collapse_ok(h)) continue;
+    m.collapse(h);
+    ++collapsed;
+  }
+  m.add_vertex(Mesh::Point(3, 3, 3));
+  REQUIRE(collapsed == 20);
+  const Surface s = Surface::from_mesh(m);
+  REQUIRE(s.locality.size() == m.n_vertices());
+  int next = 0, boundary = 0, empty = 0;
+  std::vector<int> targets;
+  std::vector<double> betas;
+  for (int i : s.locality) {
+    targets.clear();
+    betas.clear();
+    append_ring(m, Mesh::VertexHandle(i), s.points, targets, betas);
+    CHECK(s.adj_begin[i] == next);  // the slots follow the locality order, with no gap
+    REQUIRE(s.adj_end[i] - s.adj_begin[i] == int(targets.size()));
+    for (std::size_t k = 0; k < targets.size(); ++k) {
+      CHECK(s.adj_target[s.adj_begin[i] + k] == targets[k]);
+      CHECK(s.adj_beta[s.adj_begin[i] + k] == betas[k]);  // bitwise: the same normals and formula
+      boundary += betas[k] == 0.0;
+    }
+    empty += targets.empty();
+    next = s.adj_end[i];
+  }
+  CHECK(next == int(s.adj_target.size()));
+  CHECK(boundary >= 6);   // the holes' edges
+  CHECK(empty >= 21);     // the collapsed vertices and the isolated one
+}
