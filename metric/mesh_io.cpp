@@ -25,6 +25,7 @@
 //
 #include "metric/mesh_io.h"
 #include "metric/positions.h"
+#include "metric/radix_sort.h"
 #include "metric/surface.h"
 
 #include <CGAL/IO/OBJ.h>
@@ -1604,8 +1605,31 @@ std::uint64_t undirected_edge(std::uint32_t a, std::uint32_t b) {
   return a < b ? (std::uint64_t(a) << 32) | b : (std::uint64_t(b) << 32) | a;
 }
 
+/// The polygons' vertex count: one more than their largest corner.
+std::uint64_t corner_vertices(const FlatSoup& soup) {
+  std::uint64_t n = 0;
+  for (const std::uint32_t c : soup.corners) n = std::max<std::uint64_t>(n, std::uint64_t(c) + 1);
+  return n;
+}
+
+/// Sorts undirected edges a << 32 | b (a < b, undirected_edge) by edge,
+/// stably; `edge(x)` reads an item's edge. The key is a * n + b (fewer bits,
+/// so fewer passes, than the edge itself), n the vertex count.
+template <class T, class EdgeFn>
+void sort_by_edge(std::vector<T>& items, std::uint64_t vertices, EdgeFn&& edge) {
+  if (vertices <= (std::uint64_t(1) << 31))
+    radix_sort(items, bits_for(vertices * vertices), [vertices, &edge](const T& x) {
+      const std::uint64_t e = edge(x);
+      return (e >> 32) * vertices + (e & 0xffffffffu);
+    });
+  else
+    radix_sort(items, 64, edge);
+}
+
 /// Triangles and edges of the mesh the soup makes when no face needs
-/// splitting (splits add vertices and edges beyond these).
+/// splitting (splits add vertices and edges beyond these): the mesh's
+/// reservation. Exact, because a reservation too large stays resident where
+/// the arrays lie on huge pages (examples/msdm/huge_pages.cpp).
 std::pair<std::size_t, std::size_t> triangles_and_edges(const FlatSoup& soup) {
   std::vector<std::uint64_t> edges;
   edges.reserve(soup.corners.size());
@@ -1619,7 +1643,7 @@ std::pair<std::size_t, std::size_t> triangles_and_edges(const FlatSoup& soup) {
     edges.push_back(undirected_edge(corners.back(), corners[0]));
     for (std::size_t k = 2; k + 1 < corners.size(); ++k) edges.push_back(undirected_edge(corners[0], corners[k]));
   });
-  std::sort(edges.begin(), edges.end());
+  sort_by_edge(edges, corner_vertices(soup), [](std::uint64_t e) { return e; });
   return {triangles, static_cast<std::size_t>(std::unique(edges.begin(), edges.end()) - edges.begin())};
 }
 
@@ -1829,9 +1853,9 @@ std::size_t orientation_flips(const FlatSoup& soup, std::vector<char>& flip) {
     }
     ++f;
   });
-  std::sort(sides.begin(), sides.end(), [](const Side& x, const Side& y) {
-    return x.edge != y.edge ? x.edge < y.edge : x.polygon < y.polygon;
-  });
+  // By edge, then polygon: the sides are listed in polygon order, and the
+  // sort keeps that order among equal edges (stable).
+  sort_by_edge(sides, corner_vertices(soup), [](const Side& x) { return x.edge; });
   // Links between the two polygons of each manifold edge, both ways (CSR):
   // `turn` = the two use the edge in the same direction, so exactly one of
   // them must be turned.

@@ -2,6 +2,7 @@
 // memory locality (neighbouring points get nearby codes), never for results.
 #pragma once
 
+#include "metric/radix_sort.h"
 #include "metric/surface.h"
 
 #include <algorithm>
@@ -58,16 +59,9 @@ std::vector<int> morton_order(int n, PointFn&& point) {
   const Vec3 extent = (hi - lo).cwiseMax(Vec3::Constant(std::numeric_limits<double>::min()));
   std::vector<std::uint32_t> code(n);
   for (int i = 0; i < n; ++i) code[i] = std::uint32_t(morton_code(point(i), lo, extent) >> 33);  // 30 bits
-  std::vector<int> order(n), next(n);
+  std::vector<int> order(n);
   for (int i = 0; i < n; ++i) order[i] = i;
-  std::vector<int> count(1025);
-  for (int shift = 0; shift < 30; shift += 10) {  // least significant digit first: stable
-    std::fill(count.begin(), count.end(), 0);
-    for (int i = 0; i < n; ++i) ++count[(code[i] >> shift & 1023u) + 1];
-    for (int b = 0; b < 1024; ++b) count[b + 1] += count[b];
-    for (int i = 0; i < n; ++i) next[count[code[order[i]] >> shift & 1023u]++] = order[i];
-    order.swap(next);
-  }
+  radix_sort(order, 30, [&code](int i) { return code[i]; });
   return order;
 }
 

@@ -4,6 +4,7 @@
 #include "metric/mesh_io.h"
 #include "metric/msdm.h"
 #include "metric/msdm2.h"
+#include "metric/radix_sort.h"
 #include "support.h"
 
 #include <doctest/doctest.h>
@@ -2018,4 +2019,27 @@ TEST_CASE("the MEPP2 meshes of ../shared/data load with the documented counts") 
   const Mesh armadillo = load_mesh(test::shared_data("mepp2/armadillo_simplified.obj"), &simplified);
   CHECK(simplified.file_vertices == 583);
   CHECK(armadillo.n_faces() > 0);
+}
+
+TEST_CASE("radix_sort is a stable sort by key, for any key width") {
+  std::mt19937_64 rng(17);
+  for (const int bits : {1, 5, 11, 12, 22, 30, 34, 49, 64}) {
+    for (const std::size_t n : {std::size_t(0), std::size_t(1), std::size_t(2), std::size_t(1000), std::size_t(20000)}) {
+      // (key, position): many equal keys where the width is small.
+      std::vector<std::pair<std::uint64_t, std::size_t>> items(n);
+      const std::uint64_t mask = bits == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << bits) - 1;
+      for (std::size_t i = 0; i < n; ++i) items[i] = {rng() & mask, i};
+      auto expected = items;
+      std::stable_sort(expected.begin(), expected.end(),
+                       [](const auto& x, const auto& y) { return x.first < y.first; });
+      radix_sort(items, bits, [](const auto& x) { return x.first; });
+      CHECK(items == expected);
+    }
+  }
+  CHECK(bits_for(0) == 1);
+  CHECK(bits_for(1) == 1);
+  CHECK(bits_for(2) == 2);
+  CHECK(bits_for(255) == 8);
+  CHECK(bits_for(256) == 9);
+  CHECK(bits_for(~std::uint64_t(0)) == 64);
 }
