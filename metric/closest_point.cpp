@@ -40,6 +40,7 @@
 #include "metric/closest_point.h"
 #include "metric/morton.h"
 #include "metric/parallel.h"
+#include "metric/radix_sort.h"
 
 #include <Eigen/Geometry>
 #include <nanoflann.hpp>
@@ -826,7 +827,7 @@ ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std:
         const Vec3 centroid = (points[t[0]] + points[t[1]] + points[t[2]]) / 3.0;
         keys[i] = (morton_code(centroid, lo, extent) >> index_bits << index_bits) | std::uint64_t(i);
       }
-      std::sort(keys.begin(), keys.end());
+      radix_sort(keys, 64, [](std::uint64_t k) { return k; });  // distinct keys: any sort gives this order
       const std::uint64_t index_mask = (std::uint64_t(1) << index_bits) - 1;
 
       auto cls = std::make_unique<RadiusClass>();  // on the heap: its tree refers to cls->cloud
