@@ -1,9 +1,9 @@
 # One benchmark executable: the project's warnings, the library, OpenMP, the
 # default cache folder (bench/cache) every benchmark reads, and the tool's
-# allocation functions (examples/msdm/huge_pages.cpp), so that what a
+# allocation functions (examples/msdm/allocation.cpp), so that what a
 # benchmark times in-process allocates as the tool does.
 function(msdm_add_bench name)
-  add_executable(${name} ${ARGN} ${PROJECT_SOURCE_DIR}/examples/msdm/huge_pages.cpp)
+  add_executable(${name} ${ARGN} ${PROJECT_SOURCE_DIR}/examples/msdm/allocation.cpp)
   target_compile_options(${name} PRIVATE ${MSDM_WARNINGS})
   target_link_libraries(${name} PRIVATE msdm::msdm OpenMP::OpenMP_CXX)
   target_compile_definitions(${name} PRIVATE MSDM_BENCH_DEFAULT_CACHE="${CMAKE_CURRENT_SOURCE_DIR}/cache")

@@ -1629,7 +1629,7 @@ void sort_by_edge(std::vector<T>& items, std::uint64_t vertices, EdgeFn&& edge) 
 /// Triangles and edges of the mesh the soup makes when no face needs
 /// splitting (splits add vertices and edges beyond these): the mesh's
 /// reservation. Exact, because a reservation too large stays resident where
-/// the arrays lie on huge pages (examples/msdm/huge_pages.cpp).
+/// the arrays lie on huge pages (examples/msdm/allocation.cpp).
 std::pair<std::size_t, std::size_t> triangles_and_edges(const FlatSoup& soup) {
   std::vector<std::uint64_t> edges;
   edges.reserve(soup.corners.size());

@@ -381,7 +381,7 @@ TEST_CASE("--weld joins a triangle soup's seams; without it the note names them"
   CHECK(load_mesh(stl).n_vertices() == json::parse(out)["vertices"]["output"].get<std::size_t>());
 }
 
-TEST_CASE("the tool's huge-page hint (examples/msdm/huge_pages.cpp) changes no output") {
+TEST_CASE("the tool's huge-page hint (examples/msdm/allocation.cpp) changes no output") {
   // A pair large enough for blocks of 2 MiB and more (the file's text, the
   // mesh's halfedges), which take the hinted path; MSDM_HUGE_PAGES=0 turns it off.
   const std::string ref = test::temp_path("cli_hp_ref.off"), noisy = test::temp_path("cli_hp_noisy.off");

@@ -3,24 +3,11 @@
 
 #include <CLI/CLI.hpp>
 
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
-
 #include <iostream>
 #include <vector>
 
 int main(int argc, char** argv) {
   using namespace msdm::tool;
-#ifdef __GLIBC__
-  // Blocks of 128 KiB and more always get a mapping of their own, given back
-  // to the system when freed. glibc's default raises that threshold to the
-  // size of the first such block freed (loading frees several), after which
-  // the metric's arrays were carved from the heap around the holes loading
-  // left: a peak of 236.7 MiB for `compare` on the 438k dragon pair, 213.4
-  // MiB with the threshold fixed (bench/RESULTS.md).
-  mallopt(M_MMAP_THRESHOLD, 128 * 1024);
-#endif
   CLI::App app{"msdm: perceptual distortion metrics (MSDM, MSDM2) for triangle meshes"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "msdm 0.1.0");
