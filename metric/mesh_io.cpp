@@ -247,10 +247,12 @@ bool parse_number(std::string_view token, double& value) {
   // strtod also reads hexadecimal ("0x1p0" is 1), which CGAL's stream input
   // reads as the 0 before the 'x': refused, not read as another number.
   if (token.find_first_of("xX") != std::string_view::npos) return false;
-  const std::string s(token);
+  char s[402];  // the token, terminated for strtod (no allocation per number)
+  std::memcpy(s, token.data(), token.size());
+  s[token.size()] = '\0';
   char* end = nullptr;
-  value = std::strtod(s.c_str(), &end);
-  return end == s.c_str() + s.size();
+  value = std::strtod(s, &end);
+  return end == s + token.size();
 }
 
 /// The whole token as a non-negative integer (OFF writes indices as numbers;
@@ -1043,13 +1045,16 @@ void check_ply_ascii_body(const std::string& path, const std::string& text, cons
   };
   for (const auto& e : layout.elements) {
     const bool vertex = is_vertex_element(e.name);
+    std::vector<char> coordinate;  // per property, looked up once per element
+    for (const auto& p : e.properties) coordinate.push_back(vertex && (p.name == "x" || p.name == "y" || p.name == "z"));
     // Every item consumes at least one word, so this loop ends within the file.
     for (std::uint64_t j = 0; j < e.count; ++j) {
-      for (const auto& p : e.properties) {
+      for (std::size_t pi = 0; pi < e.properties.size(); ++pi) {
+        const PlyProperty& p = e.properties[pi];
         const std::string_view w = c.word();
         if (w.empty()) fail(path, ply_truncated(e, j));
         if (!p.list) {
-          if (vertex && (p.name == "x" || p.name == "y" || p.name == "z")) {
+          if (coordinate[pi]) {
             double d = 0.0;
             if (!parse_number(w, d)) fail(path, "vertex " + std::to_string(j) + ": " + shown(w) + " is not a number");
             if (!std::isfinite(d))
