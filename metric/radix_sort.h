@@ -3,6 +3,7 @@
 // was a visible part of loading a mesh and of laying out its rings).
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
