@@ -45,6 +45,7 @@ TEST_CASE("compare --json prints exactly one object with the contract's fields")
   CHECK(j["vertices"]["reference"] == 642);
   CHECK(j["vertices"]["test"] == 642);
   CHECK(j["seconds"].get<double>() >= 0.0);
+  CHECK(j["load_seconds"].get<double>() > 0.0);  // reading two files takes time
 }
 
 TEST_CASE("--json with a path that is not UTF-8: the object is printed, its other bytes as U+FFFD") {

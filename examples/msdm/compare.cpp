@@ -129,13 +129,17 @@ int run_compare(const CompareOptions& o) {
     if (keep_it) keep = std::move(m);
     return s;
   };
+  using clock = std::chrono::steady_clock;
+  const auto loading = clock::now();
   const Surface ref = load_view(o.reference, ref_mesh, !o.map.empty() && map_on_ref);
   const Surface test = load_view(o.test, test_mesh, !o.map.empty() && !map_on_ref);
+  // Reading, checking and repairing both files and making the views the
+  // metrics read (not in `seconds`, the metric's time).
+  const double load_seconds = std::chrono::duration<double>(clock::now() - loading).count();
   const bool same = same_connectivity(ref, test);
   if (const std::string why = frame_mismatch(ref.bbox, test.bbox); !why.empty())
     note(o.test + ": " + why);
 
-  using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
   nlohmann::ordered_json values = nlohmann::ordered_json::object();
   nlohmann::ordered_json skipped = nlohmann::ordered_json::object();
@@ -248,6 +252,7 @@ int run_compare(const CompareOptions& o) {
     j["value"] = value;
     j["vertices"] = {{"reference", ref.vertex_count()}, {"test", test.vertex_count()}};
     j["seconds"] = seconds;
+    j["load_seconds"] = load_seconds;
     if (all) {
       j["values"] = values;
       j["skipped"] = skipped;
@@ -269,7 +274,7 @@ int run_compare(const CompareOptions& o) {
     std::cout << fmt::format("test             {}  ({})\n", o.test, sizes(test));
     for (const auto& l : lines) std::cout << l << "\n";
     for (const auto& [name, why] : skipped.items()) std::cout << fmt::format("{:<16} skipped: {}\n", name, std::string(why));
-    std::cout << fmt::format("time             {:.3f} s\n", seconds);
+    std::cout << fmt::format("time             {:.3f} s  (loading {:.3f} s)\n", seconds, load_seconds);
     if (local && !o.map.empty()) std::cout << "map              " << o.map << "\n";
     if (local && !o.local.empty()) std::cout << "local values     " << o.local << "\n";
   }
