@@ -258,6 +258,13 @@ bool parse_number(std::string_view token, double& value) {
 /// The whole token as a non-negative integer (OFF writes indices as numbers;
 /// CGAL converts them from double, so "3.0" is accepted like "3").
 bool parse_count(std::string_view token, std::uint64_t& value) {
+  // Plain digits, as indices are written: the integer itself (below 10^15,
+  // so exactly the double strtod would give), without strtod.
+  if (!token.empty() && token.size() <= 15 &&
+      std::all_of(token.begin(), token.end(), [](char ch) { return ch >= '0' && ch <= '9'; })) {
+    std::from_chars(token.data(), token.data() + token.size(), value);
+    return true;
+  }
   double d = 0.0;
   if (!parse_number(token, d) || !(d >= 0.0) || d > 9.0e15 || d != std::floor(d)) return false;
   value = static_cast<std::uint64_t>(d);

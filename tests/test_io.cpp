@@ -2043,3 +2043,30 @@ TEST_CASE("radix_sort is a stable sort by key, for any key width") {
   CHECK(bits_for(256) == 9);
   CHECK(bits_for(~std::uint64_t(0)) == 64);
 }
+
+TEST_CASE("OFF vertex indices: plain digits, decimals and signs read as CGAL reads them") {
+  const std::string dir = test::temp_path("off_indices");
+  std::filesystem::create_directories(dir);
+  const std::string head = "OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n";
+  const std::string plain = dir + "/plain.off";
+  write_file(plain, head + "3 0 1 2\n3 1 3 2\n");
+  // The same indices as decimals, with a sign or leading zeros, and a count
+  // past 15 digits: all through the number reader, all the same faces.
+  const std::string spelled = dir + "/spelled.off";
+  write_file(spelled, head + "3.0 0 1.0 002\n3 +1 0000000000000003 2e0\n");
+  const Mesh a = load_mesh(plain), b = load_mesh(spelled);
+  REQUIRE(a.n_faces() == 2);
+  REQUIRE(b.n_faces() == 2);
+  for (int f = 0; f < 2; ++f) {
+    std::vector<int> fa, fb;
+    for (auto v : a.fv_range(Mesh::FaceHandle(f))) fa.push_back(v.idx());
+    for (auto v : b.fv_range(Mesh::FaceHandle(f))) fb.push_back(v.idx());
+    CHECK(fa == fb);
+  }
+  write_file(dir + "/fraction.off", head + "3 0 1.5 2\n3 1 3 2\n");
+  CHECK(load_error(dir + "/fraction.off").find("'1.5' is not a vertex index") != std::string::npos);
+  write_file(dir + "/beyond.off", head + "3 0 1 4\n3 1 3 2\n");
+  CHECK(load_error(dir + "/beyond.off").find("refers to vertex 4, but the file has 4 vertices") != std::string::npos);
+  write_file(dir + "/negative.off", head + "3 0 -1 2\n3 1 3 2\n");
+  CHECK(load_error(dir + "/negative.off").find("'-1' is not a vertex index") != std::string::npos);
+}
