@@ -1617,16 +1617,10 @@ std::uint64_t undirected_edge(std::uint32_t a, std::uint32_t b) {
   return a < b ? (std::uint64_t(a) << 32) | b : (std::uint64_t(b) << 32) | a;
 }
 
-/// The polygons' vertex count: one more than their largest corner.
-std::uint64_t corner_vertices(const FlatSoup& soup) {
-  std::uint64_t n = 0;
-  for (const std::uint32_t c : soup.corners) n = std::max<std::uint64_t>(n, std::uint64_t(c) + 1);
-  return n;
-}
-
 /// Sorts undirected edges a << 32 | b (a < b, undirected_edge) by edge,
 /// stably; `edge(x)` reads an item's edge. The key is a * n + b (fewer bits,
-/// so fewer passes, than the edge itself), n the vertex count.
+/// so fewer passes, than the edge itself), n the vertex count (every corner
+/// is below it).
 template <class T, class EdgeFn>
 void sort_by_edge(std::vector<T>& items, std::uint64_t vertices, EdgeFn&& edge) {
   if (vertices <= (std::uint64_t(1) << 31))
@@ -1642,7 +1636,7 @@ void sort_by_edge(std::vector<T>& items, std::uint64_t vertices, EdgeFn&& edge) 
 /// splitting (splits add vertices and edges beyond these): the mesh's
 /// reservation. Exact, because a reservation too large stays resident where
 /// the arrays lie on huge pages (examples/msdm/allocation.cpp).
-std::pair<std::size_t, std::size_t> triangles_and_edges(const FlatSoup& soup) {
+std::pair<std::size_t, std::size_t> triangles_and_edges(const FlatSoup& soup, std::size_t vertices) {
   std::vector<std::uint64_t> edges;
   edges.reserve(soup.corners.size());
   std::size_t triangles = 0;
@@ -1655,7 +1649,7 @@ std::pair<std::size_t, std::size_t> triangles_and_edges(const FlatSoup& soup) {
     edges.push_back(undirected_edge(corners.back(), corners[0]));
     for (std::size_t k = 2; k + 1 < corners.size(); ++k) edges.push_back(undirected_edge(corners[0], corners[k]));
   });
-  sort_by_edge(edges, corner_vertices(soup), [](std::uint64_t e) { return e; });
+  sort_by_edge(edges, vertices, [](std::uint64_t e) { return e; });
   return {triangles, static_cast<std::size_t>(std::unique(edges.begin(), edges.end()) - edges.begin())};
 }
 
@@ -1837,7 +1831,7 @@ class UnresolvableFaces {
 /// polygons, and polygons on the same corners as the other one of their edge
 /// (a face written twice), join nothing: those are split as non-manifold.
 /// Returns the count of polygons to turn; flip[f] set for each.
-std::size_t orientation_flips(const FlatSoup& soup, std::vector<char>& flip) {
+std::size_t orientation_flips(const FlatSoup& soup, std::size_t vertices, std::vector<char>& flip) {
   const std::size_t n = soup.polygon_count();
   flip.assign(n, 0);
   // Every polygon side as (undirected edge, polygon, forward), sorted by edge.
@@ -1867,7 +1861,7 @@ std::size_t orientation_flips(const FlatSoup& soup, std::vector<char>& flip) {
   });
   // By edge, then polygon: the sides are listed in polygon order, and the
   // sort keeps that order among equal edges (stable).
-  sort_by_edge(sides, corner_vertices(soup), [](const Side& x) { return x.edge; });
+  sort_by_edge(sides, vertices, [](const Side& x) { return x.edge; });
   // Links between the two polygons of each manifold edge, both ways (CSR):
   // `turn` = the two use the edge in the same direction, so exactly one of
   // them must be turned.
@@ -1974,7 +1968,7 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, const BoundingBox& box, 
   }
 
   std::size_t reserve_edges = 0, reserve_triangles = 0;
-  std::tie(reserve_triangles, reserve_edges) = triangles_and_edges(soup);
+  std::tie(reserve_triangles, reserve_edges) = triangles_and_edges(soup, file_vertices);
   Mesh mesh;
   mesh.reserve(file_vertices, reserve_edges, reserve_triangles);
   for (const auto& p : soup.points) mesh.add_vertex(Mesh::Point(p.x(), p.y(), p.z()));
@@ -2047,7 +2041,7 @@ Mesh build_mesh(const std::string& path, FlatSoup soup, const BoundingBox& box, 
     // consistent, build the mesh again with them turned (only then: a mesh
     // that fits as it is pays nothing for this).
     std::vector<char> flip;
-    const std::size_t turned = orientation_flips(soup, flip);
+    const std::size_t turned = orientation_flips(soup, file_vertices, flip);
     if (turned > 0) {
       std::vector<Mesh::Point> points(file_vertices);
       for (std::size_t i = 0; i < file_vertices; ++i) points[i] = mesh.point(Mesh::VertexHandle(int(i)));
