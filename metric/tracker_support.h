@@ -101,8 +101,8 @@ class SurfaceReach {
     for (int v : centres) all.add(s.points[v]);
     const std::size_t total = grid.candidates(all.box.min, all.box.max, radius);
     if (total <= kCrowdedQuery) {
-      grid.for_each_near_any(
-          centres.size(), [&](std::size_t i) -> const Vec3& { return s.points[centres[i]]; }, all.box, radius, total,
+      grid.for_each_near_union(
+          centres.size(), [&](std::size_t i) -> const Vec3& { return s.points[centres[i]]; }, all.box, radius,
           s.points, add);
       return;
     }

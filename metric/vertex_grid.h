@@ -96,6 +96,15 @@ class VertexGrid {
       for (std::size_t i = 0; i < n; ++i) for_each_near(query(i), radius, points, f);
       return;
     }
+    for_each_near_union(n, query, box, radius, points, f);
+  }
+
+  /// for_each_near_any()'s one walk of the cells for all the queries,
+  /// whatever the cells hold (the caller knows they hold few).
+  template <class Query, class F>
+  void for_each_near_union(std::size_t n, Query&& query, const BoundingBox& box, double radius,
+                           const std::vector<Vec3>& points, F&& f) const {
+    if (n == 0) return;
     const Vec3 g = 0.5 * (box.min + box.max);
     double rho = 0.0;
     for (std::size_t i = 0; i < n; ++i) rho = std::max(rho, (query(i) - g).norm());
