@@ -23,18 +23,7 @@ namespace msdm {
 
 namespace {
 
-/// The points of one local window (paper section 2.2.2): positions, their
-/// curvature and weights, in order of insertion.
-struct Window {
-  std::vector<Vec3> p;
-  std::vector<double> c;
-  std::vector<double> w;
-  void clear() {
-    p.clear();
-    c.clear();
-    w.clear();
-  }
-};
+using Window = detail::MsdmWindow;
 
 }  // namespace
 
@@ -560,7 +549,7 @@ void build_window(const Surface& s, const std::vector<double>& k, const Vec3& ce
   auto add = [&](const Vec3& p, double c) {
     win.p.push_back(p);
     win.c.push_back(c);
-    win.w.push_back(sigma > 0 ? std::exp(-(p - centre).squaredNorm() * inv2s2) : 1.0);
+    if (sigma > 0) win.w.push_back(std::exp(-(p - centre).squaredNorm() * inv2s2));
   };
   add(centre, centre_c);
   sc.visited.reset(s.vertex_count());
@@ -594,29 +583,42 @@ void build_window(const Surface& s, const std::vector<double>& k, const Vec3& ce
   }
 }
 
-struct Moments {
-  double mu = 0, var = 0, wsum = 0;
-};
-Moments moments(const Window& w) {
-  Moments m;
-  for (std::size_t i = 0; i < w.c.size(); ++i) {
-    m.wsum += w.w[i];
-    m.mu += w.w[i] * w.c[i];
+/// The window's weighted mean and variance (eq. 10, 1/n sigma^2), into it.
+/// Unweighted windows (no Gaussian: w empty) take every weight as 1, which
+/// multiplies exactly: the same sums as with the 1s stored.
+void set_moments(Window& w) {
+  const std::size_t n = w.c.size();
+  const bool weighted = !w.w.empty();
+  double wsum = 0, mu = 0;
+  if (weighted) {
+    for (std::size_t i = 0; i < n; ++i) {
+      wsum += w.w[i];
+      mu += w.w[i] * w.c[i];
+    }
+  } else {
+    wsum = double(n);
+    for (std::size_t i = 0; i < n; ++i) mu += w.c[i];
   }
-  m.mu /= m.wsum;
+  mu /= wsum;
   double var = 0;
-  for (std::size_t i = 0; i < w.c.size(); ++i) var += w.w[i] * (w.c[i] - m.mu) * (w.c[i] - m.mu);
-  m.var = var / m.wsum;  // eq. 10, 1/n (sigma^2)
-  return m;
+  if (weighted)
+    for (std::size_t i = 0; i < n; ++i) var += w.w[i] * (w.c[i] - mu) * (w.c[i] - mu);
+  else
+    for (std::size_t i = 0; i < n; ++i) var += (w.c[i] - mu) * (w.c[i] - mu);
+  w.mu = mu;
+  w.var = var / wsum;
+  w.wsum = wsum;
 }
 
 /// sigma_xy^x of eq. 11: for each point i of a, the nearest point of b,
 /// `nearest[i]` (ties: the first in b's order).
-double cross_covariance(const Window& a, const Moments& ma, const Window& b, const Moments& mb,
-                        const std::vector<std::size_t>& nearest) {
+double cross_covariance(const Window& a, const Window& b, const std::vector<std::size_t>& nearest) {
   double sum = 0;
-  for (std::size_t i = 0; i < a.p.size(); ++i) sum += a.w[i] * (a.c[i] - ma.mu) * (b.c[nearest[i]] - mb.mu);
-  return sum / ma.wsum;
+  if (a.w.empty())
+    for (std::size_t i = 0; i < a.p.size(); ++i) sum += (a.c[i] - a.mu) * (b.c[nearest[i]] - b.mu);
+  else
+    for (std::size_t i = 0; i < a.p.size(); ++i) sum += a.w[i] * (a.c[i] - a.mu) * (b.c[nearest[i]] - b.mu);
+  return sum / a.wsum;
 }
 
 }  // namespace
@@ -633,9 +635,14 @@ bool same_connectivity(const Surface& a, const Surface& b) {
 
 detail::MsdmTerms detail::msdm_terms(const Surface& x, const std::vector<double>& kx, const Surface& y,
                                      const std::vector<double>& ky, int v, const SurfacePoint* projection, double rw,
-                                     double sigma, MsdmScratch& scratch) {
+                                     double sigma, MsdmScratch& scratch, MsdmWindow* reference,
+                                     bool reference_ready) {
   MsdmScratch::Impl& sc = *scratch.impl;
-  build_window(x, kx, x.points[v], kx[v], v, nullptr, rw, sigma, sc, sc.x);
+  Window& wx = reference ? *reference : sc.x;
+  if (!(reference && reference_ready)) {
+    build_window(x, kx, x.points[v], kx[v], v, nullptr, rw, sigma, sc, wx);
+    set_moments(wx);
+  }
   if (projection) {
     const auto& t = y.triangles[projection->face];
     const Vec3& c = projection->point;
@@ -659,24 +666,24 @@ detail::MsdmTerms detail::msdm_terms(const Surface& x, const std::vector<double>
   } else {
     build_window(y, ky, y.points[v], ky[v], v, nullptr, rw, sigma, sc, sc.y);
   }
-  const Moments mx = moments(sc.x), my = moments(sc.y);
+  Window& wy = sc.y;
+  set_moments(wy);
   WindowStats st;
-  st.mu_x = mx.mu;
-  st.mu_y = my.mu;
-  st.var_x = mx.var;
-  st.var_y = my.var;
+  st.mu_x = wx.mu;
+  st.mu_y = wy.mu;
+  st.var_x = wx.var;
+  st.var_y = wy.var;
   // eq. 12: the mean of the two nearest-neighbour covariances.
-  sc.nearest.build(sc.x.p, sc.y.p);
+  sc.nearest.build(wx.p, wy.p);
   sc.nearest.nearest(0, sc.near_x);
   sc.nearest.nearest(1, sc.near_y);
-  st.sigma_xy =
-      0.5 * (cross_covariance(sc.x, mx, sc.y, my, sc.near_x) + cross_covariance(sc.y, my, sc.x, mx, sc.near_y));
+  st.sigma_xy = 0.5 * (cross_covariance(wx, wy, sc.near_x) + cross_covariance(wy, wx, sc.near_y));
   const StructureTerms t = structure_terms(st);
   MsdmTerms out;
   out.L3 = t.L * t.L * t.L;
   out.C3 = t.C * t.C * t.C;
   out.S3 = t.S * t.S * t.S;
-  out.samples = sc.x.p.size() + sc.y.p.size();
+  out.samples = wx.p.size() + wy.p.size();
   return out;
 }
 

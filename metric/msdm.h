@@ -29,6 +29,10 @@ struct MsdmOptions {
   double curvature_radius = 0.005;  ///< of maxdim (reference implementation's default)
   double window_radius = 0.015;     ///< of maxdim (paper section 2.2.2)
   int threads = 0;
+  /// The incremental engine (MsdmTracker) keeps the reference windows of its
+  /// recent updates, about this many window points in all (32 bytes each
+  /// without the Gaussian, 40 with it); 0: none kept. No effect on values.
+  std::size_t window_cache_points = std::size_t(1) << 19;
 };
 
 struct MsdmResult {
@@ -76,6 +80,22 @@ struct MsdmTerms {
   std::size_t samples = 0;
 };
 
+/// The points of one local window (paper section 2.2.2): positions, their
+/// curvature and weights (none stored without the Gaussian: all 1), in order
+/// of insertion; for a reference window kept
+/// between calls (msdm_terms' `reference`), also its weighted moments.
+struct MsdmWindow {
+  std::vector<Vec3> p;
+  std::vector<double> c;
+  std::vector<double> w;
+  double mu = 0.0, var = 0.0, wsum = 0.0;
+  void clear() {
+    p.clear();
+    c.clear();
+    w.clear();
+  }
+};
+
 /// Per-thread buffers of msdm_terms (no allocation once warm).
 class MsdmScratch {
  public:
@@ -91,8 +111,13 @@ class MsdmScratch {
 /// vertex v (`projection` null: same connectivity) or around `projection`, the
 /// closest point of y to v (projection mode). What msdm() computes per
 /// vertex; the incremental engine calls it for the windows an edit reaches.
+///
+/// `reference`, when given, holds x's window around v with its moments: built
+/// there first unless `reference_ready`, read from there if it is (the
+/// engine keeps the windows of recent updates: x does not change).
 MsdmTerms msdm_terms(const Surface& x, const std::vector<double>& kx, const Surface& y, const std::vector<double>& ky,
-                     int v, const SurfacePoint* projection, double rw, double sigma, MsdmScratch& scratch);
+                     int v, const SurfacePoint* projection, double rw, double sigma, MsdmScratch& scratch,
+                     MsdmWindow* reference = nullptr, bool reference_ready = false);
 
 /// Throws msdm::Error unless the weights are finite, non-negative and not all
 /// 0, and the radii (and the Gaussian sigma, when used) finite and positive.

@@ -38,6 +38,77 @@ struct MsdmTracker::Impl {
   std::vector<double> new_k;
   SurfaceReach y_reach;  // radius queries on y (curvature regions)
 
+  /// The reference windows (x's side of msdm_terms, with their moments) of
+  /// recent updates: x never changes, and an edit's windows are mostly those
+  /// of the edits just before (a what-if and then the same collapse made; a
+  /// simplification's neighbouring candidates). Slots replaced by the clock
+  /// rule (a slot used since the hand last passed is spared once), never one
+  /// the current update uses. About MsdmOptions::window_cache_points points
+  /// in all (the slots are that many over the windows' mean size).
+  struct WindowCache {
+    std::vector<detail::MsdmWindow> windows;
+    std::vector<int> owner;              // per slot: its vertex of x
+    std::vector<int> slot_of;            // per vertex of x: its slot, or -1
+    std::vector<char> recent;            // per slot: used since the hand passed
+    std::vector<std::uint64_t> used_in;  // per slot: the last update that used it
+    std::size_t hand = 0, capacity = 0, most_windows = 0;
+    std::uint64_t update = 0;
+  } cache;
+  std::vector<int> w_slot;     // per window of the update: its slot, or -1
+  std::vector<char> w_ready;   // ... and whether the slot holds it already
+
+  /// A slot for a window not cached, or -1 when every slot is in use by this update.
+  int free_slot() {
+    WindowCache& c = cache;
+    if (c.windows.size() < c.capacity) {
+      c.windows.emplace_back();
+      c.owner.push_back(-1);
+      c.recent.push_back(0);
+      c.used_in.push_back(0);
+      return int(c.windows.size() - 1);
+    }
+    for (std::size_t step = 0; step < 2 * c.windows.size(); ++step) {
+      const std::size_t s = c.hand;
+      c.hand = (c.hand + 1) % c.windows.size();
+      if (c.used_in[s] == c.update) continue;
+      if (c.recent[s]) {
+        c.recent[s] = 0;
+        continue;
+      }
+      return int(s);
+    }
+    return -1;
+  }
+
+  /// Slots for the windows of w_list (serially, before they are computed in parallel).
+  void assign_slots(const std::vector<int>& w_list, std::size_t mean_points) {
+    WindowCache& c = cache;
+    ++c.update;
+    c.most_windows = std::max(c.most_windows, w_list.size());
+    c.capacity = std::min({4 * c.most_windows, opt.window_cache_points / std::max<std::size_t>(mean_points, 1),
+                           x.vertex_count()});
+    if (c.slot_of.size() != x.vertex_count()) c.slot_of.assign(x.vertex_count(), -1);
+    w_slot.assign(w_list.size(), -1);
+    w_ready.assign(w_list.size(), 0);
+    for (std::size_t i = 0; i < w_list.size(); ++i) {
+      const int v = w_list[i];
+      if (!counted(v)) continue;
+      int s = c.slot_of[v];
+      if (s >= 0) {
+        w_ready[i] = 1;
+      } else {
+        s = free_slot();
+        if (s < 0) continue;
+        if (c.owner[s] >= 0) c.slot_of[c.owner[s]] = -1;
+        c.owner[s] = v;
+        c.slot_of[v] = s;
+      }
+      c.recent[s] = 1;
+      c.used_in[s] = c.update;
+      w_slot[i] = s;
+    }
+  }
+
   struct Journal {
     bool open = false, full = false;
     std::vector<std::pair<int, double>> ky;
@@ -227,6 +298,8 @@ void MsdmTracker::update(const SurfaceEdit& edit, const std::vector<int>& faces)
     if (j.open) j.terms.emplace_back(v, m.terms[v], res_.local[v]);
   std::size_t old_samples = 0, new_samples = 0;
   for (int v : w_list) old_samples += m.terms[v].samples;
+  // Half a window pair's samples are the reference window's, on average.
+  m.assign_slots(w_list, res_.windows ? res_.samples / (2 * res_.windows) : 1);
 #pragma omp parallel for num_threads(m.threads) schedule(dynamic, 4) if (old_samples > kParallelSamples)
   for (int i = 0; i < nw; ++i) {
     const int v = w_list[i];
@@ -234,7 +307,9 @@ void MsdmTracker::update(const SurfaceEdit& edit, const std::vector<int>& faces)
     SurfacePoint sp;
     sp.face = m.proj->face(v);
     sp.point = m.proj->point(v);
-    m.terms[v] = detail::msdm_terms(x, m.kx, y, m.ky, v, &sp, m.rw, m.sigma, m.scratch[omp_get_thread_num()]);
+    const int slot = m.w_slot[i];
+    m.terms[v] = detail::msdm_terms(x, m.kx, y, m.ky, v, &sp, m.rw, m.sigma, m.scratch[omp_get_thread_num()],
+                                    slot >= 0 ? &m.cache.windows[slot] : nullptr, m.w_ready[i] != 0);
     res_.local[v] = detail::lmsdm(m.terms[v], m.opt.weights);
   }
   for (int v : w_list) new_samples += m.terms[v].samples;

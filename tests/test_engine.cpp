@@ -430,6 +430,49 @@ TEST_CASE("engine: MSDM in projection mode, 1,000 random edits on a real mesh eq
   random_edits(reference, reference, 1000, 100, 0.002, 23, Msdm2Sides::forward, true);
 }
 
+TEST_CASE("engine: MSDM's reference-window cache (none, small and evicting, default) gives the same state bit for bit") {
+  // The same edits (collapses each first asked as a what-if, and moves) with
+  // no window kept, with room for a few dozen windows (fewer than an update
+  // reads: slots replaced and windows not kept), and with the default room;
+  // plain and Gaussian windows (weights stored). The cache holds the
+  // reference's windows only, so every state must be the same to the bit,
+  // and equal a from-scratch msdm().
+  const Mesh reference = test::make_sphere(1.0, 4);
+  const Mesh start = test::add_noise(reference, 0.003, 7);
+  for (bool gaussian : {false, true}) {
+    std::vector<std::vector<double>> locals;
+    std::vector<double> values;
+    for (std::size_t room : {std::size_t(0), std::size_t(2000), MsdmOptions{}.window_cache_points}) {
+      INFO("gaussian " << gaussian << ", room " << room);
+      MsdmOptions opt;
+      opt.threads = 2;
+      opt.gaussian = gaussian;
+      opt.window_cache_points = room;
+      Mesh working = start;
+      Msdm2Engine engine(reference, working, opt);
+      std::mt19937 rng(31);
+      for (int e = 0; e < 150; ++e) {
+        if (e % 4 == 3) {
+          engine.moved(random_move(working, rng, 0.004));
+          continue;
+        }
+        const Mesh::HalfedgeHandle h = random_collapse(working, rng);
+        REQUIRE(h.is_valid());
+        const double predicted = engine.score_after_collapse(h).value;
+        engine.collapse(h);
+        CHECK(predicted == engine.value());
+      }
+      check_equal_msdm(engine, scratch_msdm(reference, working, opt), "after the edits");
+      locals.push_back(engine.msdm_result().local);
+      values.push_back(engine.value());
+    }
+    CHECK(values[1] == values[0]);
+    CHECK(values[2] == values[0]);
+    CHECK(locals[1] == locals[0]);
+    CHECK(locals[2] == locals[0]);
+  }
+}
+
 TEST_CASE("engine: MSDM, zero self-distance; a moved vertex raises it; moving it back restores it") {
   const Mesh reference = test::make_sphere(1.0, 3);
   Mesh working = reference;
