@@ -1,9 +1,13 @@
 #include "control/simplify.h"
 
 #include "metric/engine.h"
+#include "metric/parallel.h"
 #include "metric/surface.h"
+#include "metric/tracker_support.h"
 
 #include <OpenMesh/Core/Geometry/QuadricT.hh>
+
+#include <omp.h>
 
 #include <chrono>
 #include <cmath>
@@ -36,7 +40,7 @@ class Simplifier {
   /// geometry_cap), raised when nothing is left under it; infinite: none.
   Simplifier(const Mesh& reference, Mesh& mesh, const SimplifyOptions& opt,
              double cap = std::numeric_limits<double>::infinity())
-      : mesh_(mesh), opt_(opt), box_(bounding_box(mesh)), cap_(cap) {
+      : reference_(reference), mesh_(mesh), opt_(opt), box_(bounding_box(mesh)), cap_(cap) {
     // Quadric order to a vertex count needs no metric until the end.
     if (opt.order == CollapseOrder::perceptual || budget() > 0.0) {
       if (opt.metric == EngineMetric::msdm)
@@ -74,15 +78,21 @@ class Simplifier {
       std::size_t ranked = 0;
       auto last = Clock::now();
       if (opt_.ranking_progress) opt_.ranking_progress(0, vertices);
+      std::vector<int> batch;
       for (auto v : mesh_.vertices()) {
         if (mesh_.status(v).deleted()) continue;
-        push(v.idx());
+        batch.push_back(v.idx());
         ++ranked;
-        if (opt_.ranking_progress && ranked < vertices && Clock::now() - last > std::chrono::milliseconds(250)) {
-          opt_.ranking_progress(ranked, vertices);
-          last = Clock::now();
+        if (batch.size() == 64 || ranked == vertices) {
+          push_all(batch);
+          batch.clear();
+          if (opt_.ranking_progress && ranked < vertices && Clock::now() - last > std::chrono::milliseconds(250)) {
+            opt_.ranking_progress(ranked, vertices);
+            last = Clock::now();
+          }
         }
       }
+      push_all(batch);
       if (opt_.ranking_progress) opt_.ranking_progress(ranked, vertices);
     }
     const auto start = Clock::now();
@@ -128,16 +138,29 @@ class Simplifier {
       }
       const int v0 = mesh_.from_vertex_handle(h).idx();
       const int v1 = mesh_.to_vertex_handle(h).idx();
-      std::vector<int> ring;
+      std::vector<int>& ring = ring_;
+      ring.clear();
       for (auto q : mesh_.vv_range(Mesh::VertexHandle(v0))) ring.push_back(q.idx());
       res.max_quadric_error = std::max(res.max_quadric_error, error);
-      if (engine_) engine_->collapse(h);
-      else mesh_.collapse(h);
+      if (twin_) {
+        // Both engines make the collapse, side by side.
+#pragma omp parallel sections num_threads(2)
+        {
+#pragma omp section
+          engine_->collapse(h);
+#pragma omp section
+          twin_->collapse(h);
+        }
+      } else if (engine_) {
+        engine_->collapse(h);
+      } else {
+        mesh_.collapse(h);
+      }
       quadric_[v1] += quadric_[v0];
       ++res.collapses;
       --vertices;
       ++version_[v0];
-      for (int q : ring) push(q);
+      push_all(ring);
       if (opt_.progress) {
         const auto now = Clock::now();
         if (now - last_report > std::chrono::milliseconds(250)) {
@@ -146,6 +169,7 @@ class Simplifier {
         }
       }
     }
+    res.engines = twin_ ? 2 : engine_ ? 1 : 0;
     res.final_cap = capped ? cap_ : 0.0;
     res.tracked_value = engine_ ? engine_->value() : -1.0;
     res.vertices_out = live_vertices();
@@ -216,40 +240,98 @@ class Simplifier {
   /// has two sums over different vertex sets: there the change of the value
   /// itself.
   void push(int v) {
-    ++version_[v];
-    const Mesh::VertexHandle vh(v);
-    if (mesh_.status(vh).deleted()) return;
-    double best = std::numeric_limits<double>::infinity();
-    int best_h = -1;
-    for (auto h : mesh_.voh_range(vh)) {
-      if (!legal(h)) continue;
-      const double c = quadric_error(h);
-      if (c < best) {
-        best = c;
-        best_h = h.idx();
-      }
-    }
-    if (best_h < 0) return;
-    if (best > cap_) {
-      // Over the geometric cap: waits (no what-if) until the cap is raised
-      // or a neighbour's collapse queues the vertex again.
-      waiting_.push({best, v, best_h, version_[v]});
-      return;
-    }
-    if (opt_.order == CollapseOrder::perceptual) {
-      if (!engine_) return;
-      const Msdm2Score after = engine_->score_after_collapse(Mesh::HalfedgeHandle(best_h));
-      const Msdm2Score now = engine_->score();
-      // One MSDM2 direction: its pooled sum; symmetric MSDM2 or MSDM: the value.
-      const bool one_sum = opt_.metric == EngineMetric::msdm2 && !opt_.symmetric;
-      best = one_sum ? after.pooled_sum - now.pooled_sum : after.value - now.value;
-    }
-    heap_.push({best, v, best_h, version_[v]});
+    pending_.assign(1, v);
+    push_all(pending_);
   }
 
+  /// push() of every vertex of `vs`, in their order. The candidates' what-ifs
+  /// are independent (each leaves the state as it was): with a twin engine
+  /// (see start_twin) they are shared out between the two engines, each on
+  /// its own thread, and queued afterwards in order, so the queue is the
+  /// same as one engine's.
+  void push_all(const std::vector<int>& vs) {
+    chosen_.clear();
+    for (int v : vs) {
+      ++version_[v];
+      const Mesh::VertexHandle vh(v);
+      if (mesh_.status(vh).deleted()) continue;
+      double best = std::numeric_limits<double>::infinity();
+      int best_h = -1;
+      for (auto h : mesh_.voh_range(vh)) {
+        if (!legal(h)) continue;
+        const double c = quadric_error(h);
+        if (c < best) {
+          best = c;
+          best_h = h.idx();
+        }
+      }
+      if (best_h < 0) continue;
+      if (best > cap_) {
+        // Over the geometric cap: waits (no what-if) until the cap is raised
+        // or a neighbour's collapse queues the vertex again.
+        waiting_.push({best, v, best_h, version_[v]});
+        continue;
+      }
+      if (opt_.order == CollapseOrder::perceptual && !engine_) continue;
+      chosen_.push_back({best, v, best_h, version_[v]});
+    }
+    if (opt_.order == CollapseOrder::perceptual) {
+      if (!twin_ && !twin_decided_ && !chosen_.empty()) start_twin(chosen_.front());
+      const int n = int(chosen_.size());
+      if (twin_ && n > 1) {
+#pragma omp parallel num_threads(2)
+        {
+          Msdm2Engine& e = omp_get_thread_num() == 0 ? *engine_ : *twin_;
+#pragma omp for schedule(dynamic, 1)
+          for (int i = 0; i < n; ++i) chosen_[i].cost = perceptual_cost(e, chosen_[i].halfedge);
+        }
+      } else {
+        for (Candidate& c : chosen_) c.cost = perceptual_cost(*engine_, c.halfedge);
+      }
+    }
+    for (const Candidate& c : chosen_) heap_.push(c);
+  }
+
+  /// The change the collapse of halfedge h makes (exact what-if): one MSDM2
+  /// direction, its pooled sum; symmetric MSDM2 or MSDM, the value.
+  double perceptual_cost(Msdm2Engine& e, int h) const {
+    const Msdm2Score after = e.score_after_collapse(Mesh::HalfedgeHandle(h));
+    const Msdm2Score now = e.score();
+    const bool one_sum = opt_.metric == EngineMetric::msdm2 && !opt_.symmetric;
+    return one_sum ? after.pooled_sum - now.pooled_sum : after.value - now.value;
+  }
+
+  /// Decides, at the first what-if, whether a twin engine follows the mesh:
+  /// a second copy of the mesh and of the engine, edited in lockstep, so that
+  /// two what-ifs run at once, one per thread. Only where one what-if is too
+  /// small to run as a thread team (kParallelSamples: a coarse mesh, whose
+  /// second core would otherwise idle), with 2 threads or more, and for an
+  /// engine of one direction (the symmetric one already updates its two
+  /// directions on two threads). The same values: the engine's results do
+  /// not depend on its threads, and both states are the same.
+  void start_twin(const Candidate& first) {
+    twin_decided_ = true;
+    const int threads = resolve_threads(opt_.metric == EngineMetric::msdm ? opt_.msdm.threads : opt_.msdm2.threads);
+    if (threads < 2 || (opt_.metric == EngineMetric::msdm2 && opt_.symmetric)) return;
+    perceptual_cost(*engine_, first.halfedge);
+    std::size_t live = 0;
+    for (auto v : mesh_.vertices()) live += !mesh_.status(v).deleted();
+    const double samples = double(engine_->walked()) * double(engine_->samples()) / double(std::max<std::size_t>(live, 1));
+    if (samples > double(kParallelSamples)) return;
+    twin_mesh_ = std::make_unique<Mesh>(mesh_);
+    twin_ = opt_.metric == EngineMetric::msdm ? std::make_unique<Msdm2Engine>(reference_, *twin_mesh_, opt_.msdm)
+                                              : std::make_unique<Msdm2Engine>(reference_, *twin_mesh_, opt_.msdm2);
+  }
+
+  const Mesh& reference_;
   Mesh& mesh_;
   const SimplifyOptions& opt_;
   std::unique_ptr<Msdm2Engine> engine_;
+  std::unique_ptr<Mesh> twin_mesh_;    ///< a copy of mesh_, edited in lockstep (start_twin)
+  std::unique_ptr<Msdm2Engine> twin_;  ///< an engine on it
+  bool twin_decided_ = false;
+  std::vector<int> ring_, pending_;
+  std::vector<Candidate> chosen_;
   BoundingBox box_;
   std::vector<unsigned> version_;
   std::vector<Quadric> quadric_;

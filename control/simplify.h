@@ -90,6 +90,12 @@ struct SimplifyResult {
   std::size_t cap_raises = 0;
   /// The largest quadric error of a collapse made (0 when none).
   double max_quadric_error = 0.0;
+  /// Engines that followed the mesh: 2 where the perceptual order's what-ifs
+  /// were shared out between two engines on two threads (a coarse mesh, whose
+  /// what-ifs are too small to run as a thread team; one MSDM2 direction or
+  /// MSDM, 2 threads or more), else 1; 0 when no engine ran. The same result
+  /// either way.
+  int engines = 0;
 };
 
 /// Simplifies `mesh` (which starts as a copy of `reference`, or any earlier

@@ -146,6 +146,59 @@ TEST_CASE("msdm simplify --max-msdm and --max-mos (seed curve): JSON, and compar
   CHECK(std::fabs(m["mos"].get<double>() - psychometric(m["value"].get<double>())) <= 1e-15);
 }
 
+TEST_CASE("simplify: 1 and 2 threads give the same mesh and score; on 2 a coarse mesh's what-ifs share two engines") {
+  const Mesh reference = bumpy_sphere(3);  // 642 vertices: what-ifs far below a thread team's size
+  struct Case {
+    const char* name;
+    SimplifyOptions opt;
+    int engines_on_two;  // expected on 2 threads
+  };
+  std::vector<Case> cases;
+  {
+    SimplifyOptions o;
+    o.target_vertices = 160;
+    cases.push_back({"MSDM2 to a count", o, 2});
+    o.geometry_cap = 0.5;
+    cases.push_back({"MSDM2 to a count, capped", o, 2});
+  }
+  {
+    SimplifyOptions o;
+    o.max_msdm2 = 0.2;
+    cases.push_back({"MSDM2 budget", o, 2});
+    o.symmetric = true;
+    cases.push_back({"symmetric MSDM2 budget (one engine: its directions run side by side)", o, 1});
+  }
+  {
+    SimplifyOptions o;
+    o.metric = EngineMetric::msdm;
+    o.max_msdm = 0.3;
+    cases.push_back({"MSDM budget", o, 2});
+  }
+  for (Case& c : cases) {
+    INFO(c.name);
+    Mesh one = reference, two = reference;
+    c.opt.msdm2.threads = c.opt.msdm.threads = 1;
+    const SimplifyResult r1 = simplify(reference, one, c.opt);
+    c.opt.msdm2.threads = c.opt.msdm.threads = 2;
+    const SimplifyResult r2 = simplify(reference, two, c.opt);
+    CHECK(r1.engines == 1);
+    CHECK(r2.engines == c.engines_on_two);
+    CHECK(r1.collapses > 100);
+    CHECK(r2.collapses == r1.collapses);
+    CHECK(r2.value == r1.value);
+    CHECK(r2.tracked_value == r1.tracked_value);
+    REQUIRE(two.n_vertices() == one.n_vertices());
+    REQUIRE(two.n_faces() == one.n_faces());
+    bool same = true;
+    for (auto v : one.vertices()) same = same && one.point(v) == two.point(v);
+    for (auto f : one.faces()) {
+      auto a = one.fv_begin(f), b = two.fv_begin(Mesh::FaceHandle(f.idx()));
+      for (int k = 0; k < 3; ++k, ++a, ++b) same = same && a->idx() == b->idx();
+    }
+    CHECK(same);
+  }
+}
+
 TEST_CASE("simplify: perceptual order keeps fewer vertices than quadric order at the same budget") {
   const Mesh reference = bumpy_sphere(3);
   Mesh a = reference, b = reference;

@@ -142,6 +142,7 @@ int run(const SimplifyCli& o) {
     j["order"] = o.order;
     j["refused_by_budget"] = res.refused_by_budget;
     j["runs"] = res.runs;
+    j["engines"] = res.engines;
     if (o.geometry_cap > 0)
       j["geometry_cap"] = {{"factor", o.geometry_cap},
                            {"start", res.start_cap},
