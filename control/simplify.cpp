@@ -304,8 +304,9 @@ class Simplifier {
   /// Decides, at the first what-if, whether a twin engine follows the mesh:
   /// a second copy of the mesh and of the engine, edited in lockstep, so that
   /// two what-ifs run at once, one per thread. Only where one what-if is too
-  /// small to run as a thread team (kParallelSamples: a coarse mesh, whose
-  /// second core would otherwise idle), with 2 threads or more, and for an
+  /// small to keep a thread team busy (below twice kParallelSamples: a coarse
+  /// mesh, whose second core would otherwise idle or wait), with 2 threads or
+  /// more, and for an
   /// engine of one direction (the symmetric one already updates its two
   /// directions on two threads). The same values: the engine's results do
   /// not depend on its threads, and both states are the same.
@@ -317,7 +318,11 @@ class Simplifier {
     std::size_t live = 0;
     for (auto v : mesh_.vertices()) live += !mesh_.status(v).deleted();
     const double samples = double(engine_->walked()) * double(engine_->samples()) / double(std::max<std::size_t>(live, 1));
-    if (samples > double(kParallelSamples)) return;
+    // Measured (2 threads, simplify to 70 % / 90 %): the armadillo, 14.5k
+    // samples per what-if (a team of two already), 29.3 s with one engine,
+    // 27.7 s with the twin (peak 62 -> 97 MB); the 112k dragon, 28k samples,
+    // 119.7 s against 122.0 s (152 -> 243 MB). Bimba, 2.1k: 3.17 -> 2.55 s.
+    if (samples > 2.0 * double(kParallelSamples)) return;
     twin_mesh_ = std::make_unique<Mesh>(mesh_);
     twin_ = opt_.metric == EngineMetric::msdm ? std::make_unique<Msdm2Engine>(reference_, *twin_mesh_, opt_.msdm)
                                               : std::make_unique<Msdm2Engine>(reference_, *twin_mesh_, opt_.msdm2);

@@ -92,7 +92,7 @@ struct SimplifyResult {
   double max_quadric_error = 0.0;
   /// Engines that followed the mesh: 2 where the perceptual order's what-ifs
   /// were shared out between two engines on two threads (a coarse mesh, whose
-  /// what-ifs are too small to run as a thread team; one MSDM2 direction or
+  /// what-ifs are too small to keep a thread team busy; one MSDM2 direction or
   /// MSDM, 2 threads or more), else 1; 0 when no engine ran. The same result
   /// either way.
   int engines = 0;
