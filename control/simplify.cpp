@@ -7,8 +7,7 @@
 
 #include <OpenMesh/Core/Geometry/QuadricT.hh>
 
-#include <omp.h>
-
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -143,14 +142,7 @@ class Simplifier {
       for (auto q : mesh_.vv_range(Mesh::VertexHandle(v0))) ring.push_back(q.idx());
       res.max_quadric_error = std::max(res.max_quadric_error, error);
       if (twin_) {
-        // Both engines make the collapse, side by side.
-#pragma omp parallel sections num_threads(2)
-        {
-#pragma omp section
-          engine_->collapse(h);
-#pragma omp section
-          twin_->collapse(h);
-        }
+        side_by_side([&] { engine_->collapse(h); }, [&] { twin_->collapse(h); });  // both engines make it
       } else if (engine_) {
         engine_->collapse(h);
       } else {
@@ -279,12 +271,13 @@ class Simplifier {
       if (!twin_ && !twin_decided_ && !chosen_.empty()) start_twin(chosen_.front());
       const int n = int(chosen_.size());
       if (twin_ && n > 1) {
-#pragma omp parallel num_threads(2)
-        {
-          Msdm2Engine& e = omp_get_thread_num() == 0 ? *engine_ : *twin_;
-#pragma omp for schedule(dynamic, 1)
-          for (int i = 0; i < n; ++i) chosen_[i].cost = perceptual_cost(e, chosen_[i].halfedge);
-        }
+        // Each engine takes the next candidate left (an atomic counter): the
+        // costs land in their slots, whichever engine computed them.
+        std::atomic<int> next{0};
+        auto take = [&](Msdm2Engine& e) {
+          for (int i = next++; i < n; i = next++) chosen_[i].cost = perceptual_cost(e, chosen_[i].halfedge);
+        };
+        side_by_side([&] { take(*engine_); }, [&] { take(*twin_); });
       } else {
         for (Candidate& c : chosen_) c.cost = perceptual_cost(*engine_, c.halfedge);
       }
@@ -306,10 +299,10 @@ class Simplifier {
   /// two what-ifs run at once, one per thread. Only where one what-if is too
   /// small to keep a thread team busy (below twice kParallelSamples: a coarse
   /// mesh, whose second core would otherwise idle or wait), with 2 threads or
-  /// more, and for an
-  /// engine of one direction (the symmetric one already updates its two
-  /// directions on two threads). The same values: the engine's results do
-  /// not depend on its threads, and both states are the same.
+  /// more, and for an engine of one direction (the symmetric one already
+  /// updates its two directions on two threads). The same values: the
+  /// engine's results do not depend on its threads, and both states are the
+  /// same.
   void start_twin(const Candidate& first) {
     twin_decided_ = true;
     const int threads = resolve_threads(opt_.metric == EngineMetric::msdm ? opt_.msdm.threads : opt_.msdm2.threads);

@@ -2,7 +2,6 @@
 #include "metric/parallel.h"
 
 #include <algorithm>
-#include <exception>
 #include <limits>
 
 namespace msdm {
@@ -105,24 +104,7 @@ void Msdm2Engine::update(const SurfaceEdit& edit) {
     // to pay (measured on 2 cores: bench/RESULTS.md). With 4 threads or more
     // each direction keeps its team. The same values either way: each
     // tracker's results do not depend on its threads.
-    std::exception_ptr failure[2];
-#pragma omp parallel sections num_threads(2)
-    {
-#pragma omp section
-      try {
-        tracker_->update(edit);
-      } catch (...) {
-        failure[0] = std::current_exception();
-      }
-#pragma omp section
-      try {
-        backward_->update(edit, faces_);
-      } catch (...) {
-        failure[1] = std::current_exception();
-      }
-    }
-    for (const std::exception_ptr& f : failure)
-      if (f) std::rethrow_exception(f);
+    side_by_side([&] { tracker_->update(edit); }, [&] { backward_->update(edit, faces_); });
     return;
   }
   if (tracker_) tracker_->update(edit);
