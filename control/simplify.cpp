@@ -314,7 +314,7 @@ class Simplifier {
     // Measured (2 threads, simplify to 70 % / 90 %): the armadillo, 14.5k
     // samples per what-if (a team of two already), 29.3 s with one engine,
     // 27.7 s with the twin (peak 62 -> 97 MB); the 112k dragon, 28k samples,
-    // 119.7 s against 122.0 s (152 -> 243 MB). Bimba, 2.1k: 3.17 -> 2.55 s.
+    // 119.7 s against 122.0 s (152 -> 243 MB). Bimba, 2.1k: 3.23 -> 2.32 s.
     if (samples > 2.0 * double(kParallelSamples)) return;
     twin_mesh_ = std::make_unique<Mesh>(mesh_);
     twin_ = opt_.metric == EngineMetric::msdm ? std::make_unique<Msdm2Engine>(reference_, *twin_mesh_, opt_.msdm)
