@@ -267,19 +267,25 @@ class Simplifier {
       if (opt_.order == CollapseOrder::perceptual && !engine_) continue;
       chosen_.push_back({best, v, best_h, version_[v]});
     }
-    if (opt_.order == CollapseOrder::perceptual) {
-      if (!twin_ && !twin_decided_ && !chosen_.empty()) start_twin(chosen_.front());
+    if (opt_.order == CollapseOrder::perceptual && !chosen_.empty()) {
+      int first = 0;  // candidates before it are scored
+      if (!twin_decided_) {
+        // The first what-if of the run, alone: its size decides the twin.
+        chosen_[0].cost = perceptual_cost(*engine_, chosen_[0].halfedge);
+        first = 1;
+        start_twin();
+      }
       const int n = int(chosen_.size());
-      if (twin_ && n > 1) {
+      if (twin_ && n - first > 1) {
         // Each engine takes the next candidate left (an atomic counter): the
         // costs land in their slots, whichever engine computed them.
-        std::atomic<int> next{0};
+        std::atomic<int> next{first};
         auto take = [&](Msdm2Engine& e) {
           for (int i = next++; i < n; i = next++) chosen_[i].cost = perceptual_cost(e, chosen_[i].halfedge);
         };
         side_by_side([&] { take(*engine_); }, [&] { take(*twin_); });
       } else {
-        for (Candidate& c : chosen_) c.cost = perceptual_cost(*engine_, c.halfedge);
+        for (int i = first; i < n; ++i) chosen_[i].cost = perceptual_cost(*engine_, chosen_[i].halfedge);
       }
     }
     for (const Candidate& c : chosen_) heap_.push(c);
@@ -294,7 +300,7 @@ class Simplifier {
     return one_sum ? after.pooled_sum - now.pooled_sum : after.value - now.value;
   }
 
-  /// Decides, at the first what-if, whether a twin engine follows the mesh:
+  /// Decides, after the first what-if, whether a twin engine follows the mesh:
   /// a second copy of the mesh and of the engine, edited in lockstep, so that
   /// two what-ifs run at once, one per thread. Only where one what-if is too
   /// small to keep a thread team busy (below twice kParallelSamples: a coarse
@@ -303,14 +309,13 @@ class Simplifier {
   /// updates its two directions on two threads). The same values: the
   /// engine's results do not depend on its threads, and both states are the
   /// same.
-  void start_twin(const Candidate& first) {
+  void start_twin() {
     twin_decided_ = true;
     const int threads = resolve_threads(opt_.metric == EngineMetric::msdm ? opt_.msdm.threads : opt_.msdm2.threads);
     if (threads < 2 || (opt_.metric == EngineMetric::msdm2 && opt_.symmetric)) return;
-    perceptual_cost(*engine_, first.halfedge);
-    std::size_t live = 0;
-    for (auto v : mesh_.vertices()) live += !mesh_.status(v).deleted();
-    const double samples = double(engine_->walked()) * double(engine_->samples()) / double(std::max<std::size_t>(live, 1));
+    // Window samples of that what-if: the windows it walked, at the mean size.
+    const double samples = double(engine_->walked()) * double(engine_->samples()) /
+                           double(std::max<std::size_t>(live_vertices(), 1));
     // Measured (2 threads, simplify to 70 % / 90 %): the armadillo, 14.5k
     // samples per what-if (a team of two already), 29.3 s with one engine,
     // 27.7 s with the twin (peak 62 -> 97 MB); the 112k dragon, 28k samples,

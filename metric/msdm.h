@@ -82,8 +82,8 @@ struct MsdmTerms {
 
 /// The points of one local window (paper section 2.2.2): positions, their
 /// curvature and weights (none stored without the Gaussian: all 1), in order
-/// of insertion; for a reference window kept
-/// between calls (msdm_terms' `reference`), also its weighted moments.
+/// of insertion, and its weighted moments (what msdm_terms' `reference`
+/// keeps between calls).
 struct MsdmWindow {
   std::vector<Vec3> p;
   std::vector<double> c;
