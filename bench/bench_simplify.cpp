@@ -33,7 +33,8 @@
 //   --msdm PATH       the msdm tool (default: the one built with this)
 //   --ratios LIST     comma-separated vertex ratios (default 0.25,0.10,0.05)
 //   --methods LIST    of openmesh,meshopt,cgal,ours,ours-quadric,ours-symmetric,ours-cap (default all
-//                     but ours-symmetric and ours-cap; ours-cap is `--geometry-cap 0.25`)
+//                     but ours-symmetric and ours-cap; ours-cap is `--geometry-cap F`)
+//   --cap F           the factor of ours-cap (default 0.7)
 //   --speed-runs N    runs of each side in the speed test (default 3; 0: no speed test)
 //   --ours-timeout S  kill a `msdm simplify` run after S seconds (default 600; 0: never); a
 //                     mesh's later (smaller) targets of that order are then skipped
@@ -102,7 +103,7 @@ struct Args {
 [[noreturn]] void usage(const std::string& why) {
   std::cerr << "bench_simplify: " << why << "\n"
             << "usage: bench_simplify [--data DIR] [--cache DIR] [--out DIR] [--msdm PATH] [--ratios LIST]\n"
-            << "                      [--methods LIST] [--speed-runs N] [--ours-timeout S] [--no-diagnose|--only-diagnose] [--threads N] MESH...\n"
+            << "                      [--methods LIST] [--speed-runs N] [--ours-timeout S] [--cap F] [--no-diagnose|--only-diagnose] [--threads N] MESH...\n"
             << "  MESH: bimba, armadillo, cow, res4, res3, res2 (dragon), vrip, or a mesh file\n";
   std::exit(2);
 }
@@ -148,12 +149,13 @@ Input resolve(const std::string& arg, const Args& a) {
 }
 
 /// The methods that run `msdm simplify`, and the flags each adds.
+std::string cap_factor = "0.7";  ///< --cap: ours-cap's factor (set by parse() before any use)
 const std::map<std::string, std::vector<std::string>>& ours_flags() {
   static const std::map<std::string, std::vector<std::string>> flags = {
       {"ours", {}},
       {"ours-quadric", {"--order", "quadric"}},
       {"ours-symmetric", {"--symmetric"}},
-      {"ours-cap", {"--geometry-cap", "0.25"}}};
+      {"ours-cap", {"--geometry-cap", cap_factor}}};
   return flags;
 }
 bool is_ours(const std::string& m) { return ours_flags().count(m) != 0; }
@@ -174,6 +176,10 @@ Args parse(int argc, char** argv) {
         } else if (s == "--methods") a.methods = split(value(), ',');
         else if (s == "--speed-runs") a.speed_runs = std::stoi(value());
         else if (s == "--ours-timeout") a.ours_timeout = std::stod(value());
+        else if (s == "--cap") {
+          cap_factor = value();
+          if (!(std::stod(cap_factor) > 0.0)) usage("--cap takes a positive factor");
+        }
         else if (s == "--threads") a.threads = std::stoi(value());
         else if (s == "--no-diagnose") a.diagnose = false;
         else if (s == "--only-diagnose") a.only_diagnose = true;

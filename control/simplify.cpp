@@ -5,8 +5,10 @@
 #include "metric/surface.h"
 #include "metric/tracker_support.h"
 
+#include <Eigen/Eigenvalues>
 #include <OpenMesh/Core/Geometry/QuadricT.hh>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -162,6 +164,11 @@ class Simplifier {
       }
     }
     res.engines = twin_ ? 2 : engine_ ? 1 : 0;
+    if (engine_ && opt_.relax_sweeps > 0) {
+      twin_.reset();  // the collapses are over: one engine follows the moves
+      twin_mesh_.reset();
+      relax(res);
+    }
     res.final_cap = capped ? cap_ : 0.0;
     res.tracked_value = engine_ ? engine_->value() : -1.0;
     res.vertices_out = live_vertices();
@@ -170,6 +177,94 @@ class Simplifier {
   }
 
  private:
+  /// SimplifyOptions::relax_sweeps: each vertex that relax_target() gives a
+  /// place is moved there, and moved back when the tracked score rose.
+  void relax(SimplifyResult& res) {
+    res.relax_from = engine_->value();
+    const std::size_t per_sweep = mesh_.n_vertices();
+    const std::size_t total = per_sweep * std::size_t(opt_.relax_sweeps);
+    auto last = Clock::now();
+    std::vector<int> moved(1);
+    for (int sweep = 0; sweep < opt_.relax_sweeps; ++sweep) {
+      ++res.relax_sweeps;
+      std::size_t kept = 0;
+      for (auto vh : mesh_.vertices()) {
+        if (opt_.relax_progress && Clock::now() - last > std::chrono::milliseconds(250)) {
+          opt_.relax_progress(std::size_t(sweep) * per_sweep + std::size_t(vh.idx()), total);
+          last = Clock::now();
+        }
+        Mesh::Point target;
+        if (!relax_target(vh, target)) continue;
+        ++res.relax_tried;
+        const Mesh::Point old = mesh_.point(vh);
+        const double before = engine_->value();
+        moved[0] = vh.idx();
+        mesh_.set_point(vh, target);
+        engine_->moved(moved);
+        if (engine_->value() > before) {
+          mesh_.set_point(vh, old);
+          engine_->moved(moved);
+        } else {
+          ++kept;
+        }
+      }
+      res.relax_moved += kept;
+      if (kept == 0) break;  // a sweep that moved nothing leaves the next one the same state
+    }
+    if (opt_.relax_progress) opt_.relax_progress(total, total);
+  }
+
+  /// Where relax() tries vertex v: the minimum of its quadric (the plane
+  /// quadrics of every input face collapsed into it; Garland-Heckbert's
+  /// optimal placement), taken along the quadric's well-conditioned
+  /// directions only (eigenvalues above 1e-3 of the largest; along the others
+  /// v stays, as in Lindstrom-Turk's placement), so the quadric error at the
+  /// target is at most that at v. None (false) for a deleted, isolated or
+  /// boundary vertex (boundaries stay), a vertex on the bounding box's faces
+  /// or a target off its inside (the box, the metric's unit, stays), a step
+  /// longer than v's longest edge, and a target that turns a face around v
+  /// by 60 degrees or more (no flips, no slivers).
+  bool relax_target(Mesh::VertexHandle v, Mesh::Point& target) const {
+    if (mesh_.status(v).deleted() || mesh_.is_isolated(v) || mesh_.is_boundary(v)) return false;
+    const auto p = mesh_.point(v);
+    const Vec3 p0(p[0], p[1], p[2]);
+    if (box_.on_face(p0)) return false;
+    const Quadric& q = quadric_[v.idx()];
+    Eigen::Matrix3d a;
+    a << q.a(), q.b(), q.c(), q.b(), q.e(), q.f(), q.c(), q.f(), q.h();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(a);
+    if (eig.info() != Eigen::Success) return false;
+    const Vec3 lambda = eig.eigenvalues();  // increasing
+    if (!(lambda[2] > 0.0)) return false;
+    // The gradient of q at p0 is 2 (A p0 + b); the minimum along eigenvector u
+    // of eigenvalue l is p0 - u (u . (A p0 + b)) / l.
+    const Vec3 g = a * p0 + Vec3(q.d(), q.g(), q.i());
+    Vec3 step = Vec3::Zero();
+    for (int k = 0; k < 3; ++k)
+      if (lambda[k] > 1e-3 * lambda[2]) step -= eig.eigenvectors().col(k) * (eig.eigenvectors().col(k).dot(g) / lambda[k]);
+    const double length = step.norm();
+    if (!(length > 0.0)) return false;
+    double longest = 0.0;
+    for (auto w : mesh_.vv_range(v)) longest = std::max(longest, (mesh_.point(w) - p).norm());
+    if (!(length <= longest)) return false;
+    const Vec3 p1 = p0 + step;
+    if (!box_.contains(p1) || box_.on_face(p1)) return false;
+    target = Mesh::Point(p1[0], p1[1], p1[2]);
+    for (auto f : mesh_.vf_range(v)) {
+      Mesh::Point before[3], after[3];
+      int k = 0;
+      for (auto w : mesh_.fv_range(f)) {
+        before[k] = mesh_.point(w);
+        after[k] = w == v ? target : before[k];
+        ++k;
+      }
+      const auto n0 = (before[1] - before[0]) % (before[2] - before[0]);
+      const auto n1 = (after[1] - after[0]) % (after[2] - after[0]);
+      if (!((n0 | n1) > 0.5 * n0.norm() * n1.norm())) return false;  // cos 60 degrees
+    }
+    return true;
+  }
+
   double budget() const { return opt_.metric == EngineMetric::msdm ? opt_.max_msdm : opt_.max_msdm2; }
   std::size_t live_vertices() const {
     std::size_t n = 0;
@@ -399,6 +494,7 @@ SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions
     if (!options.target_vertices || options.order != CollapseOrder::perceptual)
       throw Error("simplify: the geometry cap needs a target vertex count and the perceptual order");
   }
+  if (options.relax_sweeps < 0) throw Error("simplify: the relaxation's sweeps must be 0 or more");
   const double budget = options.metric == EngineMetric::msdm ? options.max_msdm : options.max_msdm2;
   // The engine's state has OpenMesh's halfedge order of the working mesh; the
   // rebuilt mesh (and the written file) has the order of a fresh build. Both

@@ -52,6 +52,23 @@ struct SimplifyOptions {
   /// (Hausdorff distance) for a somewhat higher score. Needs target_vertices
   /// and the perceptual order.
   double geometry_cap = 0.0;
+  /// Sweeps of vertex relaxation after the collapses (0: none). A sweep
+  /// visits the live vertices in index order and tries each one that is not
+  /// on a boundary or on the bounding box's faces at the minimum of its
+  /// quadric (the area-weighted plane quadrics of every input face collapsed
+  /// into it: Garland-Heckbert's optimal placement, along the quadric's
+  /// well-conditioned directions only), and keeps it there when the step is
+  /// at most its longest edge, no face around it turns by 60 degrees or more,
+  /// and the tracked score does not rise (else it goes back). The collapses
+  /// keep a vertex where it was (halfedge collapses); relaxation moves the
+  /// survivors toward the input's surface. The score never rises, so a
+  /// budget stays met. Sweeps stop early when one moves nothing. Needs an
+  /// engine: the perceptual order, or a budget (quadric order to a count
+  /// follows no metric and is not relaxed).
+  int relax_sweeps = 2;
+  /// Called now and then during relaxation with (vertices visited, vertices
+  /// to visit over all sweeps), last with the total.
+  std::function<void(std::size_t, std::size_t)> relax_progress;
   /// Number the result's vertices in the order they first appear in its
   /// faces (isolated ones last), as an STL file of it reads back, instead of
   /// keeping the input's order: the re-measured value is then that of the
@@ -96,6 +113,13 @@ struct SimplifyResult {
   /// MSDM, 2 threads or more), else 1; 0 when no engine ran. The same result
   /// either way.
   int engines = 0;
+  /// Relaxation (SimplifyOptions::relax_sweeps): the sweeps made, the
+  /// vertices tried (one per vertex and sweep with a place to go), those kept
+  /// at their new place, and the tracked score before it (the score after is
+  /// tracked_value). All 0 when no relaxation ran.
+  int relax_sweeps = 0;
+  std::size_t relax_tried = 0, relax_moved = 0;
+  double relax_from = 0.0;
 };
 
 /// Simplifies `mesh` (which starts as a copy of `reference`, or any earlier

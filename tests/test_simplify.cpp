@@ -336,6 +336,7 @@ TEST_CASE("simplify: the geometry cap bounds every collapse's quadric error and 
   const Mesh reference = bumpy_sphere(3);  // 642 vertices
   SimplifyOptions opt;
   opt.target_vertices = 120;
+  opt.relax_sweeps = 0;  // the collapses' own trade-off (relaxation lowers both after it)
   auto run = [&](CollapseOrder order, double cap, Mesh* out) {
     SimplifyOptions o = opt;
     o.order = order;
@@ -391,6 +392,113 @@ TEST_CASE("simplify: the geometry cap bounds every collapse's quadric error and 
   bad.order = CollapseOrder::perceptual;
   bad.geometry_cap = -1.0;
   CHECK_THROWS_AS(simplify(reference, m, bad), Error);
+}
+
+TEST_CASE("simplify: relaxation moves kept vertices toward the input, never raises the score, keeps the rest") {
+  const Mesh reference = bumpy_sphere(3);  // 642 vertices
+  auto run = [&](int sweeps, SimplifyOptions o, Mesh* out) {
+    o.relax_sweeps = sweeps;
+    *out = reference;
+    return simplify(reference, *out, o);
+  };
+  SimplifyOptions count;
+  count.target_vertices = 160;
+  Mesh still, relaxed;
+  const SimplifyResult s = run(0, count, &still);
+  std::vector<std::pair<std::size_t, std::size_t>> calls;
+  SimplifyOptions watched = count;
+  watched.relax_progress = [&](std::size_t visited, std::size_t total) { calls.emplace_back(visited, total); };
+  const SimplifyResult r = run(2, watched, &relaxed);
+  CHECK(s.relax_sweeps == 0);
+  CHECK(s.relax_tried == 0);
+  CHECK(r.relax_sweeps >= 1);
+  CHECK(r.relax_tried > 0);
+  CHECK(r.relax_moved > 0);
+  CHECK(r.relax_moved <= r.relax_tried);
+  REQUIRE(!calls.empty());
+  CHECK(calls.back().first == calls.back().second);
+  // The same collapses first, bit for bit: relaxation starts from the
+  // unrelaxed run's state and only lowers it.
+  CHECK(r.collapses == s.collapses);
+  CHECK(r.relax_from == s.tracked_value);
+  CHECK(r.tracked_value < r.relax_from);
+  CHECK(r.value == from_scratch(reference, relaxed));
+  CHECK(std::fabs(r.tracked_value - r.value) <= 1e-12);  // the engine followed every move
+  CHECK(r.value < s.value);
+  // Only positions changed: the same faces; moved vertices stay within their
+  // ring, faces keep their side, the bounding box is the input's.
+  REQUIRE(relaxed.n_vertices() == still.n_vertices());
+  REQUIRE(relaxed.n_faces() == still.n_faces());
+  std::size_t moved = 0;
+  for (auto v : still.vertices()) {
+    const auto a = still.point(v), b = relaxed.point(v);
+    if (a == b) continue;
+    ++moved;
+    double longest = 0.0;
+    for (auto w : still.vv_range(v)) longest = std::max(longest, (still.point(w) - a).norm());
+    CHECK((b - a).norm() <= 2.0 * longest);  // two sweeps, each at most the ring's longest edge
+  }
+  CHECK(moved > 0);
+  for (auto f : still.faces()) {
+    auto a = still.fv_begin(f), b = relaxed.fv_begin(Mesh::FaceHandle(f.idx()));
+    Mesh::Point p[3], q[3];
+    for (int k = 0; k < 3; ++k, ++a, ++b) {
+      REQUIRE(a->idx() == b->idx());
+      p[k] = still.point(*a);
+      q[k] = relaxed.point(*b);
+    }
+    CHECK((((p[1] - p[0]) % (p[2] - p[0])) | ((q[1] - q[0]) % (q[2] - q[0]))) > 0.0);
+  }
+  const BoundingBox box = Surface::from_mesh(reference).bbox, after = Surface::from_mesh(relaxed).bbox;
+  CHECK(after.min == box.min);
+  CHECK(after.max == box.max);
+  // The point of it: the survivors sit nearer the input's surface.
+  const Surface rs = Surface::from_mesh(reference);
+  const double h_still = hausdorff(rs, Surface::from_mesh(still)).symmetric.rms;
+  const double h_relaxed = hausdorff(rs, Surface::from_mesh(relaxed)).symmetric.rms;
+  MESSAGE("160 vertices: MSDM2 " << s.value << " -> " << r.value << " relaxed (" << r.relax_moved << " of "
+                                 << r.relax_tried << " tries kept); Hausdorff RMS " << h_still << " -> " << h_relaxed);
+  CHECK(h_relaxed < h_still);
+
+  // A budget stays met; quadric order to a count follows no metric and is
+  // not relaxed; a negative count of sweeps is refused.
+  SimplifyOptions budget;
+  budget.max_msdm2 = 0.2;
+  Mesh m;
+  const SimplifyResult b = run(2, budget, &m);
+  CHECK(b.relax_tried > 0);
+  CHECK(b.tracked_value <= b.relax_from);
+  CHECK(b.value <= 0.2);
+  SimplifyOptions quadric = count;
+  quadric.order = CollapseOrder::quadric;
+  CHECK(run(2, quadric, &m).relax_sweeps == 0);
+  CHECK_THROWS_AS(run(-1, count, &m), Error);
+}
+
+TEST_CASE("simplify: relaxation keeps boundary vertices and those on the bounding box where they are") {
+  Mesh reference = test::make_plane(2.0, 24);
+  for (auto v : reference.vertices()) {
+    auto& p = reference.point(v);
+    p[2] = 0.1 * std::sin(3 * p[0]) * std::cos(2 * p[1]);
+  }
+  SimplifyOptions o;
+  o.target_vertices = 200;
+  o.relax_sweeps = 0;
+  Mesh still = reference, relaxed = reference;
+  simplify(reference, still, o);
+  o.relax_sweeps = 3;
+  const SimplifyResult r = simplify(reference, relaxed, o);
+  CHECK(r.relax_moved > 0);
+  const BoundingBox box = Surface::from_mesh(reference).bbox;
+  std::size_t fixed = 0;
+  for (auto v : still.vertices()) {
+    const auto p = still.point(v);
+    if (still.is_boundary(v) || box.on_face(Vec3(p[0], p[1], p[2]))) {
+      ++fixed;
+      CHECK(relaxed.point(v) == p);
+    }
+  }
+  CHECK(fixed > 0);
 }
 
 TEST_CASE("decimater modules: combined with OpenMesh's quadric and normal-flipping modules, the engine stays exact") {
@@ -458,6 +566,13 @@ TEST_CASE("msdm simplify: JSON contract, and compare on the written file gives t
   std::string c;
   REQUIRE(test::run_tool("compare \"" + in + "\" \"" + out + "\" --json", &c) == 0);
   CHECK(json::parse(c)["value"].get<double>() == j["value"].get<double>());
+  // Relaxation by default (2 sweeps); --relax 0 leaves it out.
+  CHECK(j["relax"]["sweeps"].get<int>() >= 1);
+  CHECK(j["relax"]["moved"].get<int>() <= j["relax"]["tried"].get<int>());
+  CHECK(j["relax"]["tracked_after"].get<double>() <= j["relax"]["tracked_before"].get<double>());
+  REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --max-msdm2 0.2 --relax 0 --json", &o, &e) == 0);
+  CHECK(!json::parse(o).contains("relax"));
+  CHECK(json::parse(o)["vertices"]["output"] == j["vertices"]["output"]);
 
   REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --max-msdm2 0.2 --symmetric --json", &o, &e) == 0);
   const json s = json::parse(o);
@@ -546,6 +661,7 @@ TEST_CASE("msdm simplify: usage errors exit 2, refused requests exit 1 with one 
   CHECK(test::run_tool("simplify \"" + in + "\" out.off --target-ratio 0.5 --order quadric --geometry-cap 0.5", &o,
                        &e) == 2);
   CHECK(test::run_tool("simplify \"" + in + "\" out.off --target-ratio 0.5 --geometry-cap -1", &o, &e) == 2);
+  CHECK(test::run_tool("simplify \"" + in + "\" out.off --target-ratio 0.5 --relax -1", &o, &e) == 2);
 }
 
 TEST_CASE("msdm simplify: a budget below the input's own score is refused, nothing written") {

@@ -29,6 +29,7 @@ struct SimplifyCli {
   std::string order = "perceptual";
   bool symmetric = false;
   double geometry_cap = 0;
+  int relax = 2;
   int threads = 0;
   bool json = false;
 };
@@ -53,6 +54,7 @@ int run(const SimplifyCli& o) {
   opt.order = o.order == "quadric" ? CollapseOrder::quadric : CollapseOrder::perceptual;
   opt.symmetric = o.symmetric;
   opt.geometry_cap = o.geometry_cap;
+  opt.relax_sweeps = o.relax;
   opt.msdm2.threads = o.threads;
   opt.msdm.threads = o.threads;
   opt.metric = b.metric == ScoreMetric::msdm ? EngineMetric::msdm : EngineMetric::msdm2;
@@ -98,6 +100,9 @@ int run(const SimplifyCli& o) {
     };
     opt.ranking_progress = [show](std::size_t ranked, std::size_t total) {
       show(fmt::format("simplify: ranking the collapses, {} of {} vertices", ranked, total));
+    };
+    opt.relax_progress = [show](std::size_t visited, std::size_t total) {
+      show(fmt::format("simplify: relaxing the vertices, {} of {}", visited, total));
     };
   }
 
@@ -149,6 +154,12 @@ int run(const SimplifyCli& o) {
                            {"final", res.final_cap},
                            {"raises", res.cap_raises},
                            {"max_quadric_error", res.max_quadric_error}};
+    if (res.relax_sweeps > 0)
+      j["relax"] = {{"sweeps", res.relax_sweeps},
+                    {"tried", res.relax_tried},
+                    {"moved", res.relax_moved},
+                    {"tracked_before", res.relax_from},
+                    {"tracked_after", res.tracked_value}};
     std::cout << json_text(j) << "\n";
   } else {
     std::cout << fmt::format("{} -> {}\n", o.input, o.output);
@@ -161,6 +172,10 @@ int run(const SimplifyCli& o) {
     if (o.geometry_cap > 0)
       std::cout << fmt::format("geometry  quadric error cap {:.6g} -> {:.6g} ({} raises), largest made {:.6g}\n",
                                res.start_cap, res.final_cap, res.cap_raises, res.max_quadric_error);
+    if (res.relax_sweeps > 0)
+      std::cout << fmt::format("relaxed   {} of {} tries kept in {} sweep{} (tracked {} {:.6g} -> {:.6g})\n",
+                               res.relax_moved, res.relax_tried, res.relax_sweeps, res.relax_sweeps == 1 ? "" : "s",
+                               metric, res.relax_from, res.tracked_value);
     std::cout << fmt::format("time      {:.3f} s\n", seconds);
   }
   return 0;
@@ -186,6 +201,10 @@ std::function<int()> add_simplify(CLI::App& app) {
                 "perceptual order among collapses of quadric error at most F times the largest that quadric "
                 "decimation to the same count makes (closer to the input's shape; needs --target-*)")
       ->check(positive_number());
+  c->add_option("--relax", o->relax,
+                "sweeps moving each kept vertex to its quadric's optimum where the score does not rise "
+                "(default 2; 0: vertices stay where the collapses left them)")
+      ->check(CLI::Range(0, 100));
   add_budget_metric(*c, o->budget, "--target-*", ScoreMetric::msdm2);
   c->add_option("--threads", o->threads, "threads (default: all cores)")->check(CLI::Range(0, 1024));
   c->add_flag("--json", o->json, "print one JSON object");
