@@ -74,32 +74,63 @@ class Simplifier {
     res.faces_in = live_faces();
     const bool capped = cap_ < std::numeric_limits<double>::infinity();
     res.start_cap = capped ? cap_ : 0.0;
-    std::size_t vertices = res.vertices_in;
-    {
-      std::size_t ranked = 0;
-      auto last = Clock::now();
-      if (opt_.ranking_progress) opt_.ranking_progress(0, vertices);
-      std::vector<int> batch;
-      for (auto v : mesh_.vertices()) {
-        if (mesh_.status(v).deleted()) continue;
-        batch.push_back(v.idx());
-        ++ranked;
-        if (batch.size() == 64 || ranked == vertices) {
-          push_all(batch);
-          batch.clear();
-          if (opt_.ranking_progress && ranked < vertices && Clock::now() - last > std::chrono::milliseconds(250)) {
-            opt_.ranking_progress(ranked, vertices);
-            last = Clock::now();
-          }
+    vertices_ = res.vertices_in;
+    rank_all();
+    collapse_all(res);
+    if (engine_ && opt_.relax_sweeps > 0) {
+      // With a budget, the relaxed state's lower score may admit collapses
+      // the budget refused: rank and collapse again, then relax again, until
+      // a round removes nothing (or relaxation moves nothing).
+      for (;;) {
+        ++res.relax_rounds;
+        const std::size_t moved = relax(res);
+        if (!(budget() > 0.0) || moved == 0 || (opt_.target_vertices && vertices_ <= opt_.target_vertices)) break;
+        const std::size_t made = res.collapses;
+        rank_all();
+        collapse_all(res);
+        if (res.collapses == made) break;
+      }
+    }
+    res.engines = twin_ ? 2 : engine_ ? 1 : 0;
+    res.final_cap = capped ? cap_ : 0.0;
+    res.tracked_value = engine_ ? engine_->value() : -1.0;
+    res.vertices_out = live_vertices();
+    res.faces_out = live_faces();
+    return res;
+  }
+
+ private:
+  /// Queues every live vertex's candidate (push_all in batches of 64), with
+  /// SimplifyOptions::ranking_progress.
+  void rank_all() {
+    const std::size_t vertices = vertices_;
+    std::size_t ranked = 0;
+    auto last = Clock::now();
+    if (opt_.ranking_progress) opt_.ranking_progress(0, vertices);
+    std::vector<int> batch;
+    for (auto v : mesh_.vertices()) {
+      if (mesh_.status(v).deleted()) continue;
+      batch.push_back(v.idx());
+      ++ranked;
+      if (batch.size() == 64 || ranked == vertices) {
+        push_all(batch);
+        batch.clear();
+        if (opt_.ranking_progress && ranked < vertices && Clock::now() - last > std::chrono::milliseconds(250)) {
+          opt_.ranking_progress(ranked, vertices);
+          last = Clock::now();
         }
       }
-      push_all(batch);
-      if (opt_.ranking_progress) opt_.ranking_progress(ranked, vertices);
     }
+    push_all(batch);
+    if (opt_.ranking_progress) opt_.ranking_progress(ranked, vertices);
+  }
+
+  /// Collapses from the queue until the target, or until nothing is left.
+  void collapse_all(SimplifyResult& res) {
     const auto start = Clock::now();
     auto last_report = start;
     for (;;) {
-      if (opt_.target_vertices && vertices <= opt_.target_vertices) break;
+      if (opt_.target_vertices && vertices_ <= opt_.target_vertices) break;
       if (heap_.empty()) {
         if (waiting_.empty()) break;
         // Nothing left under the cap: raise it, and queue what now fits.
@@ -152,35 +183,26 @@ class Simplifier {
       }
       quadric_[v1] += quadric_[v0];
       ++res.collapses;
-      --vertices;
+      --vertices_;
       ++version_[v0];
       push_all(ring);
       if (opt_.progress) {
         const auto now = Clock::now();
         if (now - last_report > std::chrono::milliseconds(250)) {
-          opt_.progress(vertices, engine_ ? engine_->value() : -1.0);
+          opt_.progress(vertices_, engine_ ? engine_->value() : -1.0);
           last_report = now;
         }
       }
     }
-    res.engines = twin_ ? 2 : engine_ ? 1 : 0;
-    if (engine_ && opt_.relax_sweeps > 0) {
-      twin_.reset();  // the collapses are over: one engine follows the moves
-      twin_mesh_.reset();
-      relax(res);
-    }
-    res.final_cap = capped ? cap_ : 0.0;
-    res.tracked_value = engine_ ? engine_->value() : -1.0;
-    res.vertices_out = live_vertices();
-    res.faces_out = live_faces();
-    return res;
   }
 
- private:
   /// SimplifyOptions::relax_sweeps: each vertex that relax_target() gives a
-  /// place is moved there, and moved back when the tracked score rose.
-  void relax(SimplifyResult& res) {
-    res.relax_from = engine_->value();
+  /// place is moved there, and moved back when the tracked score rose (on the
+  /// twin too, side by side, when there is one). Returns the vertices kept
+  /// at a new place.
+  std::size_t relax(SimplifyResult& res) {
+    if (res.relax_rounds == 1) res.relax_from = engine_->value();
+    std::size_t moved_total = 0;
     const std::size_t per_sweep = mesh_.n_vertices();
     const std::size_t total = per_sweep * std::size_t(opt_.relax_sweeps);
     auto last = Clock::now();
@@ -199,19 +221,26 @@ class Simplifier {
         const Mesh::Point old = mesh_.point(vh);
         const double before = engine_->value();
         moved[0] = vh.idx();
-        mesh_.set_point(vh, target);
-        engine_->moved(moved);
-        if (engine_->value() > before) {
-          mesh_.set_point(vh, old);
-          engine_->moved(moved);
-        } else {
-          ++kept;
-        }
+        move(vh, target, moved);
+        if (engine_->value() > before) move(vh, old, moved);
+        else ++kept;
       }
-      res.relax_moved += kept;
+      moved_total += kept;
       if (kept == 0) break;  // a sweep that moved nothing leaves the next one the same state
     }
+    res.relax_moved += moved_total;
     if (opt_.relax_progress) opt_.relax_progress(total, total);
+    return moved_total;
+  }
+
+  void move(Mesh::VertexHandle v, const Mesh::Point& p, const std::vector<int>& moved) {
+    mesh_.set_point(v, p);
+    if (twin_) {
+      twin_mesh_->set_point(v, p);
+      side_by_side([&] { engine_->moved(moved); }, [&] { twin_->moved(moved); });
+    } else {
+      engine_->moved(moved);
+    }
   }
 
   /// Where relax() tries vertex v: the minimum of its quadric (the plane
@@ -434,6 +463,7 @@ class Simplifier {
   std::vector<unsigned> version_;
   std::vector<Quadric> quadric_;
   double cap_;
+  std::size_t vertices_ = 0;  ///< live vertices
   using Queue = std::priority_queue<Candidate, std::vector<Candidate>, std::greater<Candidate>>;
   Queue heap_;
   Queue waiting_;  // over the cap, by quadric error

@@ -62,7 +62,9 @@ struct SimplifyOptions {
   /// and the tracked score does not rise (else it goes back). The collapses
   /// keep a vertex where it was (halfedge collapses); relaxation moves the
   /// survivors toward the input's surface. The score never rises, so a
-  /// budget stays met. Sweeps stop early when one moves nothing. Needs an
+  /// budget stays met; with a budget, the collapses the lower score admits
+  /// are then made and the result relaxed again, until a round removes
+  /// nothing. Sweeps stop early when one moves nothing. Needs an
   /// engine: the perceptual order, or a budget (quadric order to a count
   /// follows no metric and is not relaxed).
   int relax_sweeps = 2;
@@ -94,7 +96,7 @@ struct SimplifyResult {
   std::size_t vertices_in = 0, vertices_out = 0;
   std::size_t faces_in = 0, faces_out = 0;
   std::size_t collapses = 0;
-  std::size_t refused_by_budget = 0;  ///< candidates popped and refused because they would exceed the budget
+  std::size_t refused_by_budget = 0;  ///< candidates popped and refused because they would exceed the budget (over all rounds)
   double tracked_value = 0.0;         ///< the engine's score at the end (-1 when no engine ran)
   double value = 0.0;                 ///< the metric of the result re-measured from scratch (symmetric with `symmetric`)
   /// Simplification runs made: 1, or more when the re-measured score of a run
@@ -117,6 +119,11 @@ struct SimplifyResult {
   /// vertices tried (one per vertex and sweep with a place to go), those kept
   /// at their new place, and the tracked score before it (the score after is
   /// tracked_value). All 0 when no relaxation ran.
+  /// With a budget, relaxation lowers the score, the collapses it now
+  /// admits are made, and the result is relaxed again: `relax_rounds` counts
+  /// the relaxations (1 without a budget), the sweeps and tries are over all
+  /// of them, and `relax_from` is the score before the first.
+  int relax_rounds = 0;
   int relax_sweeps = 0;
   std::size_t relax_tried = 0, relax_moved = 0;
   double relax_from = 0.0;
@@ -128,7 +135,9 @@ struct SimplifyResult {
 /// flips no face normal (each changed face keeps a positive dot product with
 /// its normal before), moves no boundary vertex and no vertex that spans the
 /// bounding box (so maxdim, the metric's unit, stays that of the input). With a
-/// budget, no collapse that would take the tracked score over it is made. The
+/// budget, no collapse that would take the tracked score over it is made. Then
+/// the kept vertices are relaxed (relax_sweeps; with a budget, in rounds with
+/// the collapses the lowered score admits), which never raises the score. The
 /// result is re-measured on the mesh rebuilt from its live elements; the
 /// tracked and re-measured scores differ in rounding (MSDM2) and, for MSDM,
 /// also where exact nearest-neighbour ties of eq. 11 fall to the halfedge

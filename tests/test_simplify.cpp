@@ -462,13 +462,23 @@ TEST_CASE("simplify: relaxation moves kept vertices toward the input, never rais
 
   // A budget stays met; quadric order to a count follows no metric and is
   // not relaxed; a negative count of sweeps is refused.
+  // With a budget, the lower score admits more collapses: rounds of
+  // collapses and relaxation keep fewer vertices within the same budget.
   SimplifyOptions budget;
   budget.max_msdm2 = 0.2;
   Mesh m;
+  const SimplifyResult b0 = run(0, budget, &m);
   const SimplifyResult b = run(2, budget, &m);
+  CHECK(r.relax_rounds == 1);  // to a count: one relaxation at the end
+  CHECK(b.relax_rounds >= 1);
   CHECK(b.relax_tried > 0);
-  CHECK(b.tracked_value <= b.relax_from);
   CHECK(b.value <= 0.2);
+  CHECK(b.value == from_scratch(reference, m));
+  CHECK(std::fabs(b.tracked_value - b.value) <= 1e-12);
+  MESSAGE("budget 0.2: " << b0.vertices_out << " vertices unrelaxed, " << b.vertices_out << " in "
+                         << b.relax_rounds << " rounds of relaxation");
+  CHECK(b.vertices_out <= b0.vertices_out);
+  CHECK((b.relax_rounds > 1) == (b.vertices_out < b0.vertices_out));
   SimplifyOptions quadric = count;
   quadric.order = CollapseOrder::quadric;
   CHECK(run(2, quadric, &m).relax_sweeps == 0);
@@ -568,11 +578,12 @@ TEST_CASE("msdm simplify: JSON contract, and compare on the written file gives t
   CHECK(json::parse(c)["value"].get<double>() == j["value"].get<double>());
   // Relaxation by default (2 sweeps); --relax 0 leaves it out.
   CHECK(j["relax"]["sweeps"].get<int>() >= 1);
+  CHECK(j["relax"]["rounds"].get<int>() >= 1);
   CHECK(j["relax"]["moved"].get<int>() <= j["relax"]["tried"].get<int>());
   CHECK(j["relax"]["tracked_after"].get<double>() <= j["relax"]["tracked_before"].get<double>());
   REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --max-msdm2 0.2 --relax 0 --json", &o, &e) == 0);
   CHECK(!json::parse(o).contains("relax"));
-  CHECK(json::parse(o)["vertices"]["output"] == j["vertices"]["output"]);
+  CHECK(json::parse(o)["vertices"]["output"].get<int>() >= j["vertices"]["output"].get<int>());
 
   REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --max-msdm2 0.2 --symmetric --json", &o, &e) == 0);
   const json s = json::parse(o);

@@ -155,7 +155,8 @@ int run(const SimplifyCli& o) {
                            {"raises", res.cap_raises},
                            {"max_quadric_error", res.max_quadric_error}};
     if (res.relax_sweeps > 0)
-      j["relax"] = {{"sweeps", res.relax_sweeps},
+      j["relax"] = {{"rounds", res.relax_rounds},
+                    {"sweeps", res.relax_sweeps},
                     {"tried", res.relax_tried},
                     {"moved", res.relax_moved},
                     {"tracked_before", res.relax_from},
@@ -173,8 +174,9 @@ int run(const SimplifyCli& o) {
       std::cout << fmt::format("geometry  quadric error cap {:.6g} -> {:.6g} ({} raises), largest made {:.6g}\n",
                                res.start_cap, res.final_cap, res.cap_raises, res.max_quadric_error);
     if (res.relax_sweeps > 0)
-      std::cout << fmt::format("relaxed   {} of {} tries kept in {} sweep{} (tracked {} {:.6g} -> {:.6g})\n",
+      std::cout << fmt::format("relaxed   {} of {} tries kept in {} sweep{}{} (tracked {} {:.6g} -> {:.6g})\n",
                                res.relax_moved, res.relax_tried, res.relax_sweeps, res.relax_sweeps == 1 ? "" : "s",
+                               res.relax_rounds > 1 ? fmt::format(", {} rounds", res.relax_rounds) : std::string(),
                                metric, res.relax_from, res.tracked_value);
     std::cout << fmt::format("time      {:.3f} s\n", seconds);
   }
