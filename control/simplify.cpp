@@ -247,8 +247,8 @@ class Simplifier {
   /// quadrics of every input face collapsed into it; Garland-Heckbert's
   /// optimal placement), taken along the quadric's well-conditioned
   /// directions only (eigenvalues above 1e-3 of the largest; along the others
-  /// v stays, as in Lindstrom-Turk's placement), so the quadric error at the
-  /// target is at most that at v. None (false) for a deleted, isolated or
+  /// v stays: a truncated pseudo-inverse), so the quadric error at the target
+  /// is at most that at v. None (false) for a deleted, isolated or
   /// boundary vertex (boundaries stay), a vertex on the bounding box's faces
   /// or a target off its inside (the box, the metric's unit, stays), a step
   /// longer than v's longest edge, and a target that turns a face around v
@@ -279,19 +279,7 @@ class Simplifier {
     const Vec3 p1 = p0 + step;
     if (!box_.contains(p1) || box_.on_face(p1)) return false;
     target = Mesh::Point(p1[0], p1[1], p1[2]);
-    for (auto f : mesh_.vf_range(v)) {
-      Mesh::Point before[3], after[3];
-      int k = 0;
-      for (auto w : mesh_.fv_range(f)) {
-        before[k] = mesh_.point(w);
-        after[k] = w == v ? target : before[k];
-        ++k;
-      }
-      const auto n0 = (before[1] - before[0]) % (before[2] - before[0]);
-      const auto n1 = (after[1] - after[0]) % (after[2] - after[0]);
-      if (!((n0 | n1) > 0.5 * n0.norm() * n1.norm())) return false;  // cos 60 degrees
-    }
-    return true;
+    return faces_keep_side(v, target, 0.5);  // cos 60 degrees
   }
 
   double budget() const { return opt_.metric == EngineMetric::msdm ? opt_.max_msdm : opt_.max_msdm2; }
@@ -324,19 +312,27 @@ class Simplifier {
     const auto& p0 = mesh_.point(v0);
     if (box_.on_face(Vec3(p0[0], p0[1], p0[2]))) return false;
     const auto fl = mesh_.face_handle(h), fr = mesh_.face_handle(mesh_.opposite_halfedge_handle(h));
-    const auto p1 = mesh_.point(v1);
-    for (auto f : mesh_.vf_range(v0)) {
-      if (f == fl || f == fr) continue;
+    return faces_keep_side(v0, mesh_.point(v1), 0.0, fl, fr);
+  }
+
+  /// True when every face around v (but `skip_a` and `skip_b`, which a
+  /// collapse removes) keeps, with v at p, a normal whose cosine with its
+  /// normal before is above `min_cos` (0: no flip).
+  bool faces_keep_side(Mesh::VertexHandle v, const Mesh::Point& p, double min_cos,
+                       Mesh::FaceHandle skip_a = Mesh::FaceHandle(), Mesh::FaceHandle skip_b = Mesh::FaceHandle()) const {
+    for (auto f : mesh_.vf_range(v)) {
+      if (f == skip_a || f == skip_b) continue;
       Mesh::Point before[3], after[3];
       int k = 0;
-      for (auto v : mesh_.fv_range(f)) {
-        before[k] = mesh_.point(v);
-        after[k] = v == v0 ? p1 : before[k];
+      for (auto w : mesh_.fv_range(f)) {
+        before[k] = mesh_.point(w);
+        after[k] = w == v ? p : before[k];
         ++k;
       }
       const auto n0 = (before[1] - before[0]) % (before[2] - before[0]);
       const auto n1 = (after[1] - after[0]) % (after[2] - after[0]);
-      if (!((n0 | n1) > 0.0)) return false;
+      const double bound = min_cos == 0.0 ? 0.0 : min_cos * n0.norm() * n1.norm();  // no roots for the flip test
+      if (!((n0 | n1) > bound)) return false;
     }
     return true;
   }

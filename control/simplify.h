@@ -115,14 +115,12 @@ struct SimplifyResult {
   /// MSDM, 2 threads or more), else 1; 0 when no engine ran. The same result
   /// either way.
   int engines = 0;
-  /// Relaxation (SimplifyOptions::relax_sweeps): the sweeps made, the
-  /// vertices tried (one per vertex and sweep with a place to go), those kept
-  /// at their new place, and the tracked score before it (the score after is
-  /// tracked_value). All 0 when no relaxation ran.
-  /// With a budget, relaxation lowers the score, the collapses it now
-  /// admits are made, and the result is relaxed again: `relax_rounds` counts
-  /// the relaxations (1 without a budget), the sweeps and tries are over all
-  /// of them, and `relax_from` is the score before the first.
+  /// Relaxation (SimplifyOptions::relax_sweeps): the relaxations made (1
+  /// without a budget; with one, a round of collapses follows each that
+  /// moved a vertex, see relax_sweeps), the sweeps over all of them, the
+  /// vertices tried (one per vertex and sweep with a place to go) and those
+  /// kept at their new place, and the tracked score before the first (the
+  /// score after the last is tracked_value). All 0 when no relaxation ran.
   int relax_rounds = 0;
   int relax_sweeps = 0;
   std::size_t relax_tried = 0, relax_moved = 0;
