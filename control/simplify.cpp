@@ -80,7 +80,10 @@ class Simplifier {
     if (engine_ && opt_.relax_sweeps > 0) {
       // With a budget, the relaxed state's lower score may admit collapses
       // the budget refused: rank and collapse again, then relax again, until
-      // a round removes nothing (or relaxation moves nothing).
+      // a round removes fewer than 1 in 200 of the vertices left (another
+      // relaxation costs as much as the first for little: the 112k dragon
+      // within MSDM2 0.4, 3 rounds for 158 vertices of 76k), or relaxation
+      // moves nothing.
       for (;;) {
         ++res.relax_rounds;
         const std::size_t moved = relax(res);
@@ -88,7 +91,7 @@ class Simplifier {
         const std::size_t made = res.collapses;
         rank_all();
         collapse_all(res);
-        if (res.collapses == made) break;
+        if (res.collapses - made < std::max<std::size_t>(1, vertices_ / 200)) break;
       }
     }
     res.engines = twin_ ? 2 : engine_ ? 1 : 0;

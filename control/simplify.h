@@ -64,7 +64,8 @@ struct SimplifyOptions {
   /// survivors toward the input's surface. The score never rises, so a
   /// budget stays met; with a budget, the collapses the lower score admits
   /// are then made and the result relaxed again, until a round removes
-  /// nothing. Sweeps stop early when one moves nothing. Needs an
+  /// fewer than 1 in 200 of the vertices left. Sweeps stop early when one
+  /// moves nothing. Needs an
   /// engine: the perceptual order, or a budget (quadric order to a count
   /// follows no metric and is not relaxed).
   int relax_sweeps = 2;

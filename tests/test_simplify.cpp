@@ -477,8 +477,10 @@ TEST_CASE("simplify: relaxation moves kept vertices toward the input, never rais
   CHECK(std::fabs(b.tracked_value - b.value) <= 1e-12);
   MESSAGE("budget 0.2: " << b0.vertices_out << " vertices unrelaxed, " << b.vertices_out << " in "
                          << b.relax_rounds << " rounds of relaxation");
-  CHECK(b.vertices_out <= b0.vertices_out);
-  CHECK((b.relax_rounds > 1) == (b.vertices_out < b0.vertices_out));
+  // Here the first relaxation admits enough collapses for a second round
+  // (a round of fewer than 1 in 200 of the vertices left ends them).
+  CHECK(b.relax_rounds > 1);
+  CHECK(b.vertices_out < b0.vertices_out);
   SimplifyOptions quadric = count;
   quadric.order = CollapseOrder::quadric;
   CHECK(run(2, quadric, &m).relax_sweeps == 0);
