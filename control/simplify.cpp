@@ -78,6 +78,7 @@ class Simplifier {
     rank_all();
     collapse_all(res);
     if (engine_ && opt_.relax_sweeps > 0) {
+      res.relax_from = engine_->value();
       // With a budget, the relaxed state's lower score may admit collapses
       // the budget refused: rank and collapse again, then relax again, until
       // a round removes fewer than 1 in 200 of the vertices left (another
@@ -204,7 +205,6 @@ class Simplifier {
   /// twin too, side by side, when there is one). Returns the vertices kept
   /// at a new place.
   std::size_t relax(SimplifyResult& res) {
-    if (res.relax_rounds == 1) res.relax_from = engine_->value();
     std::size_t moved_total = 0;
     const std::size_t per_sweep = mesh_.n_vertices();
     const std::size_t total = per_sweep * std::size_t(opt_.relax_sweeps);

@@ -65,9 +65,8 @@ struct SimplifyOptions {
   /// budget stays met; with a budget, the collapses the lower score admits
   /// are then made and the result relaxed again, until a round removes
   /// fewer than 1 in 200 of the vertices left. Sweeps stop early when one
-  /// moves nothing. Needs an
-  /// engine: the perceptual order, or a budget (quadric order to a count
-  /// follows no metric and is not relaxed).
+  /// moves nothing. Needs an engine: the perceptual order, or a budget
+  /// (quadric order to a count follows no metric and is not relaxed).
   int relax_sweeps = 2;
   /// Called now and then during relaxation with (vertices visited, vertices
   /// to visit over all sweeps), last with the total.
