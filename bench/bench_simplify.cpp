@@ -32,8 +32,10 @@
 //   --out DIR         output meshes (default: CACHE/simplify)
 //   --msdm PATH       the msdm tool (default: the one built with this)
 //   --ratios LIST     comma-separated vertex ratios (default 0.25,0.10,0.05)
-//   --methods LIST    of openmesh,meshopt,cgal,ours,ours-quadric,ours-symmetric,ours-cap (default all
-//                     but ours-symmetric and ours-cap; ours-cap is `--geometry-cap F`)
+//   --methods LIST    of openmesh,meshopt,cgal,ours,ours-plain,ours-quadric,ours-symmetric,ours-cap
+//                     (default all but ours-plain, ours-symmetric and ours-cap; ours is the tool's
+//                     default, whose count runs take the geometry cap 0.7; ours-plain is
+//                     `--geometry-cap 0`, the uncapped perceptual order; ours-cap `--geometry-cap F`)
 //   --cap F           the factor of ours-cap (default 0.7)
 //   --speed-runs N    runs of each side in the speed test (default 3; 0: no speed test)
 //   --ours-timeout S  kill a `msdm simplify` run after S seconds (default 600; 0: never); a
@@ -153,6 +155,7 @@ std::string cap_factor = "0.7";  ///< --cap: ours-cap's factor (set by parse() b
 const std::map<std::string, std::vector<std::string>>& ours_flags() {
   static const std::map<std::string, std::vector<std::string>> flags = {
       {"ours", {}},
+      {"ours-plain", {"--geometry-cap", "0"}},
       {"ours-quadric", {"--order", "quadric"}},
       {"ours-symmetric", {"--symmetric"}},
       {"ours-cap", {"--geometry-cap", cap_factor}}};

@@ -502,6 +502,11 @@ Mesh rebuilt(const Mesh& mesh, bool by_faces) {
 
 }  // namespace
 
+double geometry_cap_factor(const SimplifyOptions& options) {
+  if (options.geometry_cap) return *options.geometry_cap;
+  return options.target_vertices && options.order == CollapseOrder::perceptual ? kDefaultGeometryCap : 0.0;
+}
+
 SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions& options) {
   if (options.metric == EngineMetric::msdm && (options.max_msdm2 > 0.0 || options.symmetric))
     throw Error("simplify: an MSDM2 budget or the symmetric MSDM2 with metric MSDM");
@@ -517,12 +522,13 @@ SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions
     }
     return msdm2(r, d, options.symmetric, options.msdm2).value;
   };
-  if (options.geometry_cap != 0.0) {
-    if (!(options.geometry_cap > 0.0 && std::isfinite(options.geometry_cap)))
-      throw Error("simplify: the geometry cap must be a positive number");
+  if (options.geometry_cap && *options.geometry_cap != 0.0) {
+    if (!(*options.geometry_cap > 0.0 && std::isfinite(*options.geometry_cap)))
+      throw Error("simplify: the geometry cap must be 0 or a positive number");
     if (!options.target_vertices || options.order != CollapseOrder::perceptual)
       throw Error("simplify: the geometry cap needs a target vertex count and the perceptual order");
   }
+  const double cap_factor = geometry_cap_factor(options);
   if (options.relax_sweeps < 0) throw Error("simplify: the relaxation's sweeps must be 0 or more");
   const double budget = options.metric == EngineMetric::msdm ? options.max_msdm : options.max_msdm2;
   // The engine's state has OpenMesh's halfedge order of the working mesh; the
@@ -536,7 +542,7 @@ SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions
   SimplifyOptions attempt = options;
   SimplifyResult res;
   double cap = std::numeric_limits<double>::infinity();
-  if (options.geometry_cap > 0.0) {
+  if (cap_factor > 0.0) {
     // The cap's unit: the largest quadric error plain quadric-order
     // decimation to the same count needs (no metric: fast).
     Mesh copy = mesh;
@@ -546,7 +552,7 @@ SimplifyResult simplify(const Mesh& reference, Mesh& mesh, const SimplifyOptions
     quadric.progress = nullptr;
     if (options.cap_progress) quadric.progress = [&options](std::size_t left, double) { options.cap_progress(left); };
     quadric.ranking_progress = nullptr;
-    cap = options.geometry_cap * Simplifier(reference, copy, quadric).run().max_quadric_error;
+    cap = cap_factor * Simplifier(reference, copy, quadric).run().max_quadric_error;
   }
   for (int run = 1;; ++run) {
     {

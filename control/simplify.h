@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <optional>
 
 namespace msdm {
 
@@ -21,6 +22,11 @@ enum class CollapseOrder {
   perceptual,
   quadric,  ///< Garland-Heckbert quadric error first; a budget is still checked exactly
 };
+
+/// The geometry cap's factor when none is given: with it the perceptual order
+/// to a count has the lowest symmetric MSDM2 of the decimators compared and a
+/// Hausdorff RMS within 1.5x of the best on every mesh measured (README).
+constexpr double kDefaultGeometryCap = 0.7;
 
 struct SimplifyOptions {
   CollapseOrder order = CollapseOrder::perceptual;
@@ -40,7 +46,7 @@ struct SimplifyOptions {
   /// Stop at this many vertices (0: as few as the budget allows).
   std::size_t target_vertices = 0;
   Msdm2Options msdm2;  ///< MSDM2's options
-  /// Geometric cap of the perceptual order to a target count (0: none). With
+  /// Geometric cap of the perceptual order to a target count. With a factor
   /// F > 0, plain quadric-order decimation to target_vertices is run first,
   /// and the perceptual order then only takes collapses whose quadric error
   /// (Garland-Heckbert: the accumulated area-weighted plane quadrics, at the
@@ -49,9 +55,11 @@ struct SimplifyOptions {
   /// (or raised to the least error waiting, if larger). A trade-off: the
   /// collapses are still ranked by the perceptual cost, among the
   /// geometrically mild ones, which keeps the surface closer to the input
-  /// (Hausdorff distance) for a somewhat higher score. Needs target_vertices
-  /// and the perceptual order.
-  double geometry_cap = 0.0;
+  /// (Hausdorff distance) for a somewhat higher score. Unset (the default):
+  /// kDefaultGeometryCap with a target count and the perceptual order, none
+  /// otherwise; 0: none; F > 0 needs target_vertices and the perceptual
+  /// order (see geometry_cap_factor()).
+  std::optional<double> geometry_cap;
   /// Sweeps of vertex relaxation after the collapses (0: none). A sweep
   /// visits the live vertices in index order and tries each one that is not
   /// on a boundary or on the bounding box's faces at the minimum of its
@@ -126,6 +134,11 @@ struct SimplifyResult {
   std::size_t relax_tried = 0, relax_moved = 0;
   double relax_from = 0.0;
 };
+
+/// The geometry cap's factor simplify() applies: the one given, or
+/// kDefaultGeometryCap when none is (with a target count and the perceptual
+/// order; else 0); 0: no cap.
+double geometry_cap_factor(const SimplifyOptions& options);
 
 /// Simplifies `mesh` (which starts as a copy of `reference`, or any earlier
 /// simplification of it) by halfedge collapses. Every collapse keeps the mesh

@@ -199,7 +199,7 @@ TEST_CASE("numbers that are not finite, or negative for an unsigned option, are 
       {"simplify " + ref + " " + out + " --max-msdm inf", "--max-msdm"},
       {"simplify " + ref + " " + out + " --target-ratio nan", "--target-ratio"},
       {"simplify " + ref + " " + out + " --target-vertices 100 --geometry-cap nan", "--geometry-cap"},
-      {"simplify " + ref + " " + out + " --target-vertices 100 --geometry-cap 0", "--geometry-cap"},
+      {"simplify " + ref + " " + out + " --target-vertices 100 --geometry-cap inf", "--geometry-cap"},
       {"simplify " + ref + " " + out + " --target-vertices 0", "--target-vertices"},
       {"quantize " + ref + " " + out + " --max-mos nan", "--max-mos"},
       {"watermark embed " + ref + " " + out + " --key k --payload 0101 --strength nan", "--strength"},

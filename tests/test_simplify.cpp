@@ -379,7 +379,32 @@ TEST_CASE("simplify: the geometry cap bounds every collapse's quadric error and 
   CHECK(h_capped < h_plain);
   CHECK(c.value >= p.value);
 
-  // Refused: no target count, the quadric order, a non-positive factor.
+  // Unset, the factor is kDefaultGeometryCap with a count and the perceptual
+  // order (the same mesh as set so), else none; 0 is none.
+  SimplifyOptions unset = opt;
+  CHECK(geometry_cap_factor(unset) == kDefaultGeometryCap);
+  Mesh by_default = reference, by_hand;
+  const SimplifyResult u = simplify(reference, by_default, unset);
+  const SimplifyResult h = run(CollapseOrder::perceptual, kDefaultGeometryCap, &by_hand);
+  CHECK(u.start_cap == h.start_cap);
+  CHECK(u.start_cap > 0.0);
+  CHECK(u.value == h.value);
+  REQUIRE(by_default.n_vertices() == by_hand.n_vertices());
+  bool identical = true;
+  for (auto v : by_hand.vertices()) identical = identical && by_hand.point(v) == by_default.point(v);
+  CHECK(identical);
+  unset.order = CollapseOrder::quadric;
+  CHECK(geometry_cap_factor(unset) == 0.0);
+  unset.order = CollapseOrder::perceptual;
+  unset.target_vertices = 0;
+  unset.max_msdm2 = 0.3;
+  CHECK(geometry_cap_factor(unset) == 0.0);
+  unset.geometry_cap = 0.0;
+  unset.target_vertices = 120;
+  unset.max_msdm2 = 0.0;
+  CHECK(geometry_cap_factor(unset) == 0.0);
+
+  // Refused: no target count, the quadric order, a negative factor.
   SimplifyOptions bad;
   bad.geometry_cap = 0.5;
   bad.max_msdm2 = 0.3;
@@ -607,6 +632,21 @@ TEST_CASE("msdm simplify: JSON contract, and compare on the written file gives t
   CHECK(g["geometry_cap"]["start"].get<double>() > 0.0);
   REQUIRE(test::run_tool("compare \"" + in + "\" \"" + out + "\" --json", &c) == 0);
   CHECK(json::parse(c)["value"].get<double>() == g["value"].get<double>());
+
+  // A count without --geometry-cap takes the default factor: the same file as
+  // --geometry-cap 0.7; --geometry-cap 0 turns it off, and a budget has none.
+  const std::string explicit_out = test::temp_path("simplify_cap07.off"), default_out = test::temp_path("simplify_capdef.off");
+  REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + explicit_out + "\" --target-vertices 200 --geometry-cap 0.7", &o) ==
+          0);
+  REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + default_out + "\" --target-vertices 200 --json", &o) == 0);
+  const json d = json::parse(o);
+  CHECK(d["geometry_cap"]["factor"] == kDefaultGeometryCap);
+  CHECK(d["geometry_cap"]["start"].get<double>() > 0.0);
+  CHECK(test::slurp(default_out) == test::slurp(explicit_out));
+  REQUIRE(test::run_tool("simplify \"" + in + "\" \"" + out + "\" --target-vertices 200 --geometry-cap 0 --json", &o) == 0);
+  CHECK(!json::parse(o).contains("geometry_cap"));
+  CHECK(json::parse(o)["vertices"]["output"] == 200);
+  CHECK(!j.contains("geometry_cap"));
 }
 
 TEST_CASE("msdm simplify to STL: the value reported is the written file's, bit for bit; isolated vertices are refused") {

@@ -28,7 +28,7 @@ struct SimplifyCli {
   long long target_vertices = -1;
   std::string order = "perceptual";
   bool symmetric = false;
-  double geometry_cap = 0;
+  double geometry_cap = -1;  // not given: the library's default (kDefaultGeometryCap with a count)
   int relax = 2;
   int threads = 0;
   bool json = false;
@@ -53,7 +53,7 @@ int run(const SimplifyCli& o) {
   SimplifyOptions opt;
   opt.order = o.order == "quadric" ? CollapseOrder::quadric : CollapseOrder::perceptual;
   opt.symmetric = o.symmetric;
-  opt.geometry_cap = o.geometry_cap;
+  if (o.geometry_cap >= 0) opt.geometry_cap = o.geometry_cap;
   opt.relax_sweeps = o.relax;
   opt.msdm2.threads = o.threads;
   opt.msdm.threads = o.threads;
@@ -108,6 +108,7 @@ int run(const SimplifyCli& o) {
 
   Mesh mesh = reference;
   const SimplifyResult res = simplify(reference, mesh, opt);
+  const double cap_factor = geometry_cap_factor(opt);
   if (terminal && std::chrono::steady_clock::now() - t0 >= std::chrono::seconds(1)) std::cerr << "\n";
   const double value = res.value;
   if (budget > 0 && res.collapses == 0 && res.value > budget)
@@ -148,8 +149,8 @@ int run(const SimplifyCli& o) {
     j["refused_by_budget"] = res.refused_by_budget;
     j["runs"] = res.runs;
     j["engines"] = res.engines;
-    if (o.geometry_cap > 0)
-      j["geometry_cap"] = {{"factor", o.geometry_cap},
+    if (cap_factor > 0)
+      j["geometry_cap"] = {{"factor", cap_factor},
                            {"start", res.start_cap},
                            {"final", res.final_cap},
                            {"raises", res.cap_raises},
@@ -170,9 +171,10 @@ int run(const SimplifyCli& o) {
     std::cout << fmt::format("{:<9} {:.17g}{}\n", metric, value,
                              budget > 0 ? fmt::format(" (budget {:g})", budget) : std::string());
     std::cout << fmt::format("collapses {} ({} order)\n", res.collapses, o.order);
-    if (o.geometry_cap > 0)
-      std::cout << fmt::format("geometry  quadric error cap {:.6g} -> {:.6g} ({} raises), largest made {:.6g}\n",
-                               res.start_cap, res.final_cap, res.cap_raises, res.max_quadric_error);
+    if (cap_factor > 0)
+      std::cout << fmt::format("geometry  quadric error cap {:.6g} ({:g} x quadric order's largest) -> {:.6g} ({} "
+                               "raises), largest made {:.6g}\n",
+                               res.start_cap, cap_factor, res.final_cap, res.cap_raises, res.max_quadric_error);
     if (res.relax_sweeps > 0)
       std::cout << fmt::format("relaxed   {} of {} tries kept in {} sweep{}{} (tracked {} {:.6g} -> {:.6g})\n",
                                res.relax_moved, res.relax_tried, res.relax_sweeps, res.relax_sweeps == 1 ? "" : "s",
@@ -200,9 +202,11 @@ std::function<int()> add_simplify(CLI::App& app) {
   c->add_flag("--symmetric", o->symmetric,
               "budget, order and report by the symmetric MSDM2 (mean of both directions)");
   c->add_option("--geometry-cap", o->geometry_cap,
-                "perceptual order among collapses of quadric error at most F times the largest that quadric "
-                "decimation to the same count makes (closer to the input's shape; needs --target-*)")
-      ->check(positive_number());
+                fmt::format("perceptual order among collapses of quadric error at most F times the largest that "
+                            "quadric decimation to the same count makes (closer to the input's shape; with --target-*: "
+                            "default {:g}; 0: none)",
+                            kDefaultGeometryCap))
+      ->check(non_negative_number());
   c->add_option("--relax", o->relax,
                 "sweeps moving each kept vertex to its quadric's optimum where the score does not rise "
                 "(default 2; 0: vertices stay where the collapses left them)")
