@@ -201,9 +201,10 @@ class Simplifier {
   }
 
   /// SimplifyOptions::relax_sweeps: each vertex that relax_target() gives a
-  /// place is moved there, and moved back when the tracked score rose (on the
-  /// twin too, side by side, when there is one). Returns the vertices kept
-  /// at a new place.
+  /// place is moved there as a trial, kept when the tracked score did not
+  /// rise, else put back and the trial undone (the engine restores its
+  /// records: no second update); on the twin too, side by side, when there
+  /// is one. Returns the vertices kept at a new place.
   std::size_t relax(SimplifyResult& res) {
     std::size_t moved_total = 0;
     const std::size_t per_sweep = mesh_.n_vertices();
@@ -224,9 +225,10 @@ class Simplifier {
         const Mesh::Point old = mesh_.point(vh);
         const double before = engine_->value();
         moved[0] = vh.idx();
-        move(vh, target, moved);
-        if (engine_->value() > before) move(vh, old, moved);
-        else ++kept;
+        try_move(vh, target, moved);
+        const bool keep = !(engine_->value() > before);
+        end_move(vh, old, keep);
+        kept += keep;
       }
       moved_total += kept;
       if (kept == 0) break;  // a sweep that moved nothing leaves the next one the same state
@@ -236,13 +238,30 @@ class Simplifier {
     return moved_total;
   }
 
-  void move(Mesh::VertexHandle v, const Mesh::Point& p, const std::vector<int>& moved) {
+  /// Moves v to p as a trial of the engine (and of the twin).
+  void try_move(Mesh::VertexHandle v, const Mesh::Point& p, const std::vector<int>& moved) {
     mesh_.set_point(v, p);
     if (twin_) {
       twin_mesh_->set_point(v, p);
-      side_by_side([&] { engine_->moved(moved); }, [&] { twin_->moved(moved); });
+      side_by_side([&] { engine_->try_moved(moved); }, [&] { twin_->try_moved(moved); });
     } else {
-      engine_->moved(moved);
+      engine_->try_moved(moved);
+    }
+  }
+
+  /// Ends try_move(): keeps the move, or puts v back at `old` and undoes it.
+  void end_move(Mesh::VertexHandle v, const Mesh::Point& old, bool keep) {
+    if (keep) {
+      engine_->keep_moved();
+      if (twin_) twin_->keep_moved();
+      return;
+    }
+    mesh_.set_point(v, old);
+    if (twin_) {
+      twin_mesh_->set_point(v, old);
+      side_by_side([&] { engine_->undo_moved(); }, [&] { twin_->undo_moved(); });
+    } else {
+      engine_->undo_moved();
     }
   }
 

@@ -67,7 +67,8 @@ struct SimplifyOptions {
   /// into it: Garland-Heckbert's optimal placement, along the quadric's
   /// well-conditioned directions only), and keeps it there when the step is
   /// at most its longest edge, no face around it turns by 60 degrees or more,
-  /// and the tracked score does not rise (else it goes back). The collapses
+  /// and the tracked score does not rise (else it goes back: the engine's
+  /// trial undone, Msdm2Engine::try_moved / undo_moved). The collapses
   /// keep a vertex where it was (halfedge collapses); relaxation moves the
   /// survivors toward the input's surface. The score never rises, so a
   /// budget stays met; with a budget, the collapses the lower score admits

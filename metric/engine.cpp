@@ -149,6 +149,58 @@ void Msdm2Engine::compact_rings() {
 }
 
 void Msdm2Engine::moved(const std::vector<int>& vertices) {
+  if (trial_open_) throw Error("engine: moved() while a trial move is open");
+  std::vector<int> rewired;
+  apply_moved(vertices, rewired);
+}
+
+void Msdm2Engine::begin_trials() {
+  if (tracker_) tracker_->begin_trial();
+  if (backward_) backward_->begin_trial();
+  if (msdm_) msdm_->begin_trial();
+}
+
+void Msdm2Engine::try_moved(const std::vector<int>& vertices) {
+  if (trial_open_) throw Error("engine: a trial move is already open");
+  trial_points_.clear();
+  for (int v : vertices) trial_points_.push_back({v, d_.points[v]});
+  trial_box_ = d_.bbox;
+  begin_trials();
+  trial_open_ = true;
+  apply_moved(vertices, trial_rings_);
+}
+
+void Msdm2Engine::keep_moved() {
+  if (!trial_open_) throw Error("engine: no trial move to keep");
+  if (tracker_) tracker_->keep();
+  if (backward_) backward_->keep();
+  if (msdm_) msdm_->keep();
+  trial_open_ = false;
+}
+
+void Msdm2Engine::undo_moved() {
+  if (!trial_open_) throw Error("engine: no trial move to undo");
+  for (const auto& [v, p] : trial_points_)
+    if (to_vec(mesh_.point(Mesh::VertexHandle(v))) != p)
+      throw Error("engine: undo_moved() before the vertices are back where they were");
+  // D as before the move (the rings are functions of the positions: the
+  // same targets, and the betas of the restored points), then the trackers.
+  for (const auto& [v, p] : trial_points_) d_.points[v] = p;
+  d_.bbox = trial_box_;
+  for (int v : trial_rings_) {
+    targets_.clear();
+    betas_.clear();
+    append_ring(mesh_, Mesh::VertexHandle(v), d_.points, targets_, betas_);
+    replace_ring(v, targets_, betas_);
+  }
+  if (tracker_) tracker_->rollback();
+  if (backward_) backward_->rollback();
+  if (msdm_) msdm_->rollback();
+  trial_open_ = false;
+}
+
+void Msdm2Engine::apply_moved(const std::vector<int>& vertices, std::vector<int>& rewired) {
+  rewired.clear();
   SurfaceEdit edit;
   bool recompute_box = false;
   for (int v : vertices) {
@@ -182,6 +234,7 @@ void Msdm2Engine::moved(const std::vector<int>& vertices) {
     std::sort(faces_.begin(), faces_.end());
     faces_.erase(std::unique(faces_.begin(), faces_.end()), faces_.end());
   }
+  rewired = edit.rewired;
   update(edit);
 }
 
@@ -276,9 +329,7 @@ Msdm2Score Msdm2Engine::score_after_collapse(Mesh::HalfedgeHandle h) {
   edit.rewired.push_back(v0_);
   edit.old_neighbours = old_ring_;
   edit.removed.push_back(v0_);
-  if (tracker_) tracker_->begin_trial();
-  if (backward_) backward_->begin_trial();
-  if (msdm_) msdm_->begin_trial();
+  begin_trials();
   update(edit);
   const Msdm2Score out = score();
 

@@ -91,6 +91,15 @@ class Msdm2Engine {
   /// working mesh.
   void moved(const std::vector<int>& vertices);
 
+  /// moved() as a trial, to be ended by keep_moved() (the new state stays)
+  /// or by undo_moved() once the caller has put the vertices back where they
+  /// were: the state before, restored from the trackers' records instead of
+  /// recomputed by another moved() (the same state, bit for bit, at a
+  /// fraction of the cost). Nothing else may change the engine in between.
+  void try_moved(const std::vector<int>& vertices);
+  void keep_moved();
+  void undo_moved();
+
   /// Collapses halfedge h (its from-vertex into its to-vertex, which keeps its
   /// position) in the working mesh and updates. Requires
   /// working.is_collapse_ok(h); throws msdm::Error otherwise.
@@ -109,6 +118,9 @@ class Msdm2Engine {
   void replace_ring(int v, const std::vector<int>& targets, const std::vector<double>& betas);
   void compact_rings();
   void update(const SurfaceEdit& edit);
+  /// moved()'s work; the rings it rewrote in `rewired`.
+  void apply_moved(const std::vector<int>& vertices, std::vector<int>& rewired);
+  void begin_trials();
   bool needs_faces() const { return backward_ || msdm_; }
   Mesh& mesh_;
   Msdm2Sides sides_;
@@ -126,6 +138,12 @@ class Msdm2Engine {
   std::vector<double> betas_;
   std::vector<std::pair<int, int>> saved_ranges_;          // what-if: the rings it overwrites
   std::vector<std::array<int, 3>> saved_triangles_;        // what-if: the triangles it rewrites
+  // try_moved(): the moved vertices' old positions, the rings rewritten,
+  // the box before, and whether a trial is open.
+  std::vector<std::pair<int, Vec3>> trial_points_;
+  std::vector<int> trial_rings_;
+  BoundingBox trial_box_;
+  bool trial_open_ = false;
   std::size_t compacted_size_ = 0;  // live halfedges at the last compaction check
   int threads_ = 1;                 // MSDM2: the options' threads (resolved)
 };

@@ -250,4 +250,13 @@ void Msdm2ReverseTracker::rollback() {
   j = Impl::Journal{};
 }
 
+void Msdm2ReverseTracker::keep() {
+  Impl& m = *impl_;
+  if (!m.journal.open) throw Error("MSDM2 tracker: no trial to keep");
+  m.proj->keep();
+  m.windows.keep();
+  m.d_grid.forget();
+  m.journal = Impl::Journal{};
+}
+
 }  // namespace msdm

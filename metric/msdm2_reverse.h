@@ -36,6 +36,7 @@ class Msdm2ReverseTracker : public Msdm2DirectionState {
   /// the caller calls after restoring D (points, rings, triangles, alive).
   void begin_trial();
   void rollback();
+  void keep();  ///< ends the trial keeping its state
 
   // value(), pooled_sum(), counted(), local(), samples(), result(): of R's
   // vertices (Msdm2DirectionState).

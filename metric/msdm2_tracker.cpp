@@ -290,4 +290,12 @@ void Msdm2Tracker::rollback() {
   j = Impl::Journal{};
 }
 
+void Msdm2Tracker::keep() {
+  Impl& m = *impl_;
+  if (!m.journal.open) throw Error("MSDM2 tracker: no trial to keep");
+  m.windows.keep();
+  m.grid.forget();
+  m.journal = Impl::Journal{};
+}
+
 }  // namespace msdm

@@ -74,6 +74,8 @@ class Msdm2Tracker : public Msdm2DirectionState {
   /// The caller restores D itself (points, rings, bbox) before rollback().
   void begin_trial();
   void rollback();
+  /// Ends the trial keeping its state (what update() made of it).
+  void keep();
 
   double maxdim() const { return maxdim_; }
 

@@ -384,4 +384,12 @@ void MsdmTracker::rollback() {
   j = Impl::Journal{};
 }
 
+void MsdmTracker::keep() {
+  Impl& m = *impl_;
+  if (!m.journal.open) throw Error("MSDM tracker: no trial to keep");
+  m.proj->keep();
+  m.y_grid.forget();
+  m.journal = Impl::Journal{};
+}
+
 }  // namespace msdm

@@ -31,6 +31,7 @@ class MsdmTracker {
   void update(const SurfaceEdit& edit, const std::vector<int>& faces);
   void begin_trial();
   void rollback();
+  void keep();  ///< ends the trial keeping its state
 
   double value() const { return res_.value; }
   /// Current moments, local values (per reference vertex), windows, samples.

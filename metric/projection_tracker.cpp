@@ -271,6 +271,11 @@ void ProjectionTracker::begin_trial() {
   journal_.open = true;
 }
 
+void ProjectionTracker::keep() {
+  if (!journal_.open) throw Error("projection tracker: no trial to keep");
+  journal_ = Journal{};
+}
+
 void ProjectionTracker::rollback() {
   Journal& j = journal_;
   if (!j.open) throw Error("projection tracker: no trial to roll back");

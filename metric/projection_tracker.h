@@ -54,6 +54,7 @@ class ProjectionTracker {
   /// restored the target's triangles, points and alive flags.
   void begin_trial();
   void rollback();
+  void keep();  ///< ends the trial keeping its state
 
  private:
   void project_all();

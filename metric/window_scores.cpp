@@ -154,6 +154,8 @@ void WindowScores::save_all() {
   journal_.undo(journal_.point_all, journal_.k_all, journal_.score_all, journal_.count_all);
 }
 
+void WindowScores::keep() { journal_ = Journal{}; }
+
 void WindowScores::rollback() {
   Journal& j = journal_;
   if (j.all) {

@@ -60,6 +60,8 @@ class WindowScores {
   void begin_trial();
   void save_all();
   void rollback();
+  /// Ends the trial keeping the state update() made.
+  void keep();
 
  private:
   std::size_t index(int v, int s, int side) const { return std::size_t(v) * 2 * scales_ + 2 * s + side; }

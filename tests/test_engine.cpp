@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <random>
 
@@ -106,10 +107,46 @@ std::vector<int> random_move(Mesh& mesh, std::mt19937& rng, double amplitude) {
   return moved;
 }
 
+/// Everything an engine reports, to compare states bit for bit.
+struct EngineState {
+  Msdm2Score score;
+  std::size_t samples = 0;
+  std::vector<double> local, backward_local, msdm_local;
+  double moments[3] = {0, 0, 0};
+  /// Bit for bit (a direction the engine does not follow reads NaN).
+  bool operator==(const EngineState& o) const {
+    auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+    return same(score.value, o.score.value) && same(score.pooled_sum, o.score.pooled_sum) &&
+           score.counted == o.score.counted && same(score.forward, o.score.forward) &&
+           same(score.backward, o.score.backward) && samples == o.samples && local == o.local &&
+           backward_local == o.backward_local && msdm_local == o.msdm_local && same(moments[0], o.moments[0]) &&
+           same(moments[1], o.moments[1]) && same(moments[2], o.moments[2]);
+  }
+};
+
+EngineState state_of(const Msdm2Engine& e) {
+  EngineState s;
+  s.score = e.score();
+  s.samples = e.samples();
+  if (e.metric() == EngineMetric::msdm) {
+    s.msdm_local = e.msdm_result().local;
+    s.moments[0] = e.msdm_result().moment_L;
+    s.moments[1] = e.msdm_result().moment_C;
+    s.moments[2] = e.msdm_result().moment_S;
+    return s;
+  }
+  if (e.sides() != Msdm2Sides::backward) s.local = e.local();
+  if (e.sides() != Msdm2Sides::forward) s.backward_local = e.backward_local();
+  return s;
+}
+
 /// 1,000+ random edits (collapses and moves, mixed), compared with a
 /// from-scratch evaluation after every batch; every 10th collapse is first
 /// asked as a what-if, which must predict the committed score and leave the
-/// state as it was. Returns the windows an edit walked, on average.
+/// state as it was. Of the moves, a third are made as trials and kept
+/// (try_moved, keep_moved) and a third as trials undone (undo_moved after
+/// the vertices are put back), which must leave the state as it was, bit
+/// for bit. Returns the windows an edit walked, on average.
 double random_edits(const Mesh& reference, Mesh working, int edits, int batch, double amplitude, unsigned seed,
                   Msdm2Sides sides = Msdm2Sides::forward, bool use_msdm = false) {
   Msdm2Options opt;
@@ -124,8 +161,8 @@ double random_edits(const Mesh& reference, Mesh working, int edits, int batch, d
     else check_equal(engine, scratch(reference, working, opt, sides), when);
   };
   check("initial state");
-  std::mt19937 rng(seed);
-  int collapses = 0, moves = 0, what_ifs = 0;
+  std::mt19937 rng(seed), trial_rng(seed + 1);
+  int collapses = 0, moves = 0, what_ifs = 0, kept = 0, undone = 0;
   double walked = 0.0;
   for (int e = 1; e <= edits; ++e) {
     if (rng() % 3 != 0) {
@@ -149,14 +186,34 @@ double random_edits(const Mesh& reference, Mesh working, int edits, int batch, d
       }
       ++collapses;
     } else {
-      engine.moved(random_move(working, rng, amplitude));
+      const int kind = int(trial_rng() % 3);  // 0 moved(), 1 a trial kept, 2 a trial undone
+      const std::vector<Mesh::Point> old_points(working.points(), working.points() + working.n_vertices());
+      const EngineState before = kind == 2 ? state_of(engine) : EngineState{};
+      const std::vector<int> moved = random_move(working, rng, amplitude);
+      if (kind == 0) {
+        engine.moved(moved);
+      } else {
+        engine.try_moved(moved);
+        if (kind == 1) {
+          engine.keep_moved();
+          ++kept;
+        } else {
+          for (int v : moved) working.set_point(Mesh::VertexHandle(v), old_points[std::size_t(v)]);
+          engine.undo_moved();
+          CHECK(state_of(engine) == before);
+          ++undone;
+        }
+      }
       walked += double(engine.walked());
       ++moves;
     }
     if (e % batch == 0) check("after a batch of edits");
   }
   check("final state");
-  MESSAGE("edits: " << collapses << " collapses (" << what_ifs << " what-ifs), " << moves << " moves");
+  MESSAGE("edits: " << collapses << " collapses (" << what_ifs << " what-ifs), " << moves << " moves (" << kept
+                    << " trials kept, " << undone << " undone)");
+  CHECK(kept > 0);
+  CHECK(undone > 0);
   CHECK(collapses + moves >= edits * 9 / 10);
   return walked / std::max(1, collapses + moves);
 }
@@ -230,6 +287,60 @@ TEST_CASE("engine: zero self-distance; a moved vertex makes it positive, moving 
   working.point(v) = p;
   engine.moved({10});
   CHECK(engine.value() == zero);
+}
+
+TEST_CASE("engine: a trial move undone equals the move made back, bit for bit; misuse is refused") {
+  const Mesh reference = test::make_sphere(1.0, 3);
+  for (int kind = 0; kind < 3; ++kind) {
+    INFO("engine " << kind << " (forward, symmetric, MSDM)");
+    Mesh a = reference, b = reference;
+    std::unique_ptr<Msdm2Engine> ea, eb;
+    if (kind == 2) {
+      ea = std::make_unique<Msdm2Engine>(reference, a, MsdmOptions{});
+      eb = std::make_unique<Msdm2Engine>(reference, b, MsdmOptions{});
+    } else {
+      const Msdm2Sides sides = kind == 0 ? Msdm2Sides::forward : Msdm2Sides::symmetric;
+      ea = std::make_unique<Msdm2Engine>(reference, a, Msdm2Options{}, sides);
+      eb = std::make_unique<Msdm2Engine>(reference, b, Msdm2Options{}, sides);
+    }
+    // Both meshes lose the same vertex first, so the states are not trivial.
+    std::mt19937 rng(7);
+    const Mesh::HalfedgeHandle h = random_collapse(a, rng);
+    REQUIRE(h.is_valid());
+    ea->collapse(h);
+    eb->collapse(h);
+    const EngineState start = state_of(*ea);
+    const std::vector<int> moved{20, 21};
+    std::vector<Mesh::Point> old;
+    for (int v : moved) old.push_back(a.point(Mesh::VertexHandle(v)));
+    auto displace = [&](Mesh& m, bool back) {
+      for (std::size_t i = 0; i < moved.size(); ++i)
+        m.set_point(Mesh::VertexHandle(moved[i]), back ? old[i] : old[i] * 1.02);
+    };
+    displace(a, false);
+    displace(b, false);
+    ea->try_moved(moved);
+    eb->moved(moved);
+    CHECK(state_of(*ea) == state_of(*eb));  // the trial's state is moved()'s
+    CHECK(ea->value() > start.score.value);
+    CHECK_THROWS_AS(ea->moved(moved), Error);      // a trial is open
+    CHECK_THROWS_AS(ea->try_moved(moved), Error);  // only one at a time
+    CHECK_THROWS_AS(ea->undo_moved(), Error);      // the vertices are not back yet
+    displace(a, true);
+    displace(b, true);
+    ea->undo_moved();
+    eb->moved(moved);
+    CHECK(state_of(*ea) == start);
+    CHECK(state_of(*eb) == start);
+    CHECK_THROWS_AS(ea->undo_moved(), Error);  // no trial open
+    CHECK_THROWS_AS(ea->keep_moved(), Error);
+    // And both go on alike.
+    const Mesh::HalfedgeHandle g = random_collapse(a, rng);
+    REQUIRE(g.is_valid());
+    ea->collapse(g);
+    eb->collapse(g);
+    CHECK(state_of(*ea) == state_of(*eb));
+  }
 }
 
 TEST_CASE("engine: 1,200 random edits on a generated mesh equal from-scratch evaluations") {
