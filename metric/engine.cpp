@@ -239,6 +239,7 @@ void Msdm2Engine::apply_moved(const std::vector<int>& vertices, std::vector<int>
 }
 
 void Msdm2Engine::before_collapse(Mesh::HalfedgeHandle h) {
+  if (trial_open_) throw Error("engine: a collapse while a trial move is open");
   if (v0_ >= 0 && v0_ == mesh_.from_vertex_handle(h).idx() && v1_ == mesh_.to_vertex_handle(h).idx())
     return;  // already announced (two modules of one Decimater)
   if (!mesh_.is_collapse_ok(h)) throw Error("engine: the collapse of halfedge " + std::to_string(h.idx()) +

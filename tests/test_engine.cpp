@@ -326,6 +326,13 @@ TEST_CASE("engine: a trial move undone equals the move made back, bit for bit; m
     CHECK_THROWS_AS(ea->moved(moved), Error);      // a trial is open
     CHECK_THROWS_AS(ea->try_moved(moved), Error);  // only one at a time
     CHECK_THROWS_AS(ea->undo_moved(), Error);      // the vertices are not back yet
+    {
+      std::mt19937 other(11);
+      const Mesh::HalfedgeHandle c = random_collapse(a, other);
+      REQUIRE(c.is_valid());
+      CHECK_THROWS_AS(ea->score_after_collapse(c), Error);  // nor a collapse, asked or made
+      CHECK_THROWS_AS(ea->collapse(c), Error);
+    }
     displace(a, true);
     displace(b, true);
     ea->undo_moved();
