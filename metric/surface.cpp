@@ -174,8 +174,35 @@ void collapsed_ring(const Mesh& mesh, Mesh::HalfedgeHandle h, Mesh::VertexHandle
     if (start == v0) start = v1;
   }
   auto normal = [&](const Tri& tr) { return triangle_normal(points[tr.t[0]], points[tr.t[1]], points[tr.t[2]]); };
+  // The halfedges the collapse relinks: h, its opposite, and those of the
+  // two faces it removes. Elsewhere a boundary halfedge keeps its next.
+  auto relinked = [&](Mesh::HalfedgeHandle x) {
+    if (x == h || x == o) return true;
+    const Mesh::FaceHandle f = mesh.face_handle(x), g = mesh.face_handle(mesh.opposite_halfedge_handle(x));
+    return (f.is_valid() && (f == fl || f == fr)) || (g.is_valid() && (g == fl || g == fr));
+  };
+  // After the boundary halfedge q -> p: where its boundary loop goes on from
+  // p (OpenMesh's next halfedge, which the collapse leaves alone away from the
+  // edge), so that a vertex met by several fans of faces (several boundary
+  // gaps) is circled through all of them, as the mesh's circulator does; p's
+  // one boundary halfedge otherwise.
+  auto after_gap = [&](int q) {
+    for (const int qa : {q, q == v1 ? v0 : -1})
+      for (const int ca : {c, c == v1 ? v0 : -1}) {
+        if (qa < 0 || ca < 0) continue;
+        const Mesh::HalfedgeHandle in = mesh.find_halfedge(Mesh::VertexHandle(qa), Mesh::VertexHandle(ca));
+        if (!in.is_valid() || !mesh.is_boundary(in) || relinked(in)) continue;
+        const Mesh::HalfedgeHandle out = mesh.next_halfedge_handle(in);
+        if (relinked(out)) continue;
+        int r = mesh.to_vertex_handle(out).idx();
+        if (r == v0) r = v1;
+        int third = 0;
+        if (r != c && !face_of(c, r, third)) return r;  // still a boundary halfedge of p
+      }
+    return boundary_target();
+  };
   // OpenMesh's outgoing circulator turns clockwise: from p -> q to the next
-  // halfedge of q -> p's face; past a boundary, p's boundary halfedge.
+  // halfedge of q -> p's face; past a boundary, the boundary loop's next.
   int q = start;
   for (std::size_t step = 0; step <= 2 * tris.size() + 1; ++step) {
     int next = -1, third = 0;
@@ -183,7 +210,7 @@ void collapsed_ring(const Mesh& mesh, Mesh::HalfedgeHandle h, Mesh::VertexHandle
     const Tri* f2 = face_of(c, q, third);  // face of p -> q
     targets.push_back(q);
     betas.push_back(f1 && f2 ? edge_beta(normal(*f1), normal(*f2), points[q] - points[c]) : 0.0);
-    if (!f1) next = boundary_target();
+    if (!f1) next = after_gap(q);
     if (next < 0 || next == start) return;
     q = next;
   }
