@@ -125,6 +125,13 @@ void Msdm2Engine::replace_ring(int v, const std::vector<int>& targets, const std
   d_.adj_end[v] = int(d_.adj_target.size());
 }
 
+void Msdm2Engine::refresh_ring(int v) {
+  targets_.clear();
+  betas_.clear();
+  append_ring(mesh_, Mesh::VertexHandle(v), d_.points, targets_, betas_);
+  replace_ring(v, targets_, betas_);
+}
+
 void Msdm2Engine::compact_rings() {
   // Rings only grow at the end of the pool: compact once it has doubled since
   // the last compaction (checked in O(1) per edit).
@@ -150,8 +157,7 @@ void Msdm2Engine::compact_rings() {
 
 void Msdm2Engine::moved(const std::vector<int>& vertices) {
   if (trial_open_) throw Error("engine: moved() while a trial move is open");
-  std::vector<int> rewired;
-  apply_moved(vertices, rewired);
+  apply_moved(vertices);
 }
 
 void Msdm2Engine::begin_trials() {
@@ -167,7 +173,7 @@ void Msdm2Engine::try_moved(const std::vector<int>& vertices) {
   trial_box_ = d_.bbox;
   begin_trials();
   trial_open_ = true;
-  apply_moved(vertices, trial_rings_);
+  apply_moved(vertices);
 }
 
 void Msdm2Engine::keep_moved() {
@@ -187,20 +193,15 @@ void Msdm2Engine::undo_moved() {
   // same targets, and the betas of the restored points), then the trackers.
   for (const auto& [v, p] : trial_points_) d_.points[v] = p;
   d_.bbox = trial_box_;
-  for (int v : trial_rings_) {
-    targets_.clear();
-    betas_.clear();
-    append_ring(mesh_, Mesh::VertexHandle(v), d_.points, targets_, betas_);
-    replace_ring(v, targets_, betas_);
-  }
+  for (int v : moved_rings_) refresh_ring(v);
   if (tracker_) tracker_->rollback();
   if (backward_) backward_->rollback();
   if (msdm_) msdm_->rollback();
   trial_open_ = false;
 }
 
-void Msdm2Engine::apply_moved(const std::vector<int>& vertices, std::vector<int>& rewired) {
-  rewired.clear();
+void Msdm2Engine::apply_moved(const std::vector<int>& vertices) {
+  moved_rings_.clear();
   SurfaceEdit edit;
   bool recompute_box = false;
   for (int v : vertices) {
@@ -221,12 +222,7 @@ void Msdm2Engine::apply_moved(const std::vector<int>& vertices, std::vector<int>
   }
   std::sort(edit.rewired.begin(), edit.rewired.end());
   edit.rewired.erase(std::unique(edit.rewired.begin(), edit.rewired.end()), edit.rewired.end());
-  for (int v : edit.rewired) {
-    targets_.clear();
-    betas_.clear();
-    append_ring(mesh_, Mesh::VertexHandle(v), d_.points, targets_, betas_);
-    replace_ring(v, targets_, betas_);
-  }
+  for (int v : edit.rewired) refresh_ring(v);
   faces_.clear();
   if (needs_faces()) {
     for (int v : edit.moved)
@@ -234,7 +230,7 @@ void Msdm2Engine::apply_moved(const std::vector<int>& vertices, std::vector<int>
     std::sort(faces_.begin(), faces_.end());
     faces_.erase(std::unique(faces_.begin(), faces_.end()), faces_.end());
   }
-  rewired = edit.rewired;
+  moved_rings_ = edit.rewired;
   update(edit);
 }
 
@@ -259,12 +255,7 @@ void Msdm2Engine::before_collapse(Mesh::HalfedgeHandle h) {
 void Msdm2Engine::after_collapse() {
   if (v0_ < 0) return;  // already applied (two modules of one Decimater), or nothing announced
   SurfaceEdit edit;
-  for (int v : affected_) {
-    targets_.clear();
-    betas_.clear();
-    append_ring(mesh_, Mesh::VertexHandle(v), d_.points, targets_, betas_);
-    replace_ring(v, targets_, betas_);
-  }
+  for (int v : affected_) refresh_ring(v);
   d_.adj_end[v0_] = d_.adj_begin[v0_];
   if (box_may_shrink_) d_.bbox = bounding_box(mesh_);
   // The faces around v0: two died, the others now hold v1 (as from_mesh reads them).

@@ -116,10 +116,12 @@ class Msdm2Engine {
 
  private:
   void replace_ring(int v, const std::vector<int>& targets, const std::vector<double>& betas);
+  /// v's ring and betas read again from the working mesh.
+  void refresh_ring(int v);
   void compact_rings();
   void update(const SurfaceEdit& edit);
-  /// moved()'s work; the rings it rewrote in `rewired`.
-  void apply_moved(const std::vector<int>& vertices, std::vector<int>& rewired);
+  /// moved()'s work; the rings it rewrote in moved_rings_.
+  void apply_moved(const std::vector<int>& vertices);
   void begin_trials();
   bool needs_faces() const { return backward_ || msdm_; }
   Mesh& mesh_;
@@ -138,10 +140,10 @@ class Msdm2Engine {
   std::vector<double> betas_;
   std::vector<std::pair<int, int>> saved_ranges_;          // what-if: the rings it overwrites
   std::vector<std::array<int, 3>> saved_triangles_;        // what-if: the triangles it rewrites
-  // try_moved(): the moved vertices' old positions, the rings rewritten,
-  // the box before, and whether a trial is open.
+  std::vector<int> moved_rings_;  // the rings the last move rewrote
+  // try_moved(): the moved vertices' old positions, the box before, and
+  // whether a trial is open.
   std::vector<std::pair<int, Vec3>> trial_points_;
-  std::vector<int> trial_rings_;
   BoundingBox trial_box_;
   bool trial_open_ = false;
   std::size_t compacted_size_ = 0;  // live halfedges at the last compaction check
