@@ -23,7 +23,6 @@ include(CMakePackageConfigHelpers)
 
 find_package(OpenMesh REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(nanoflann REQUIRED)
 find_package(CGAL REQUIRED)
 find_package(fmt REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
@@ -63,11 +62,11 @@ target_compile_definitions(msdm PUBLIC _USE_MATH_DEFINES)
 target_include_directories(msdm PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/msdm>)
-# OpenMesh and Eigen appear in the public headers; nanoflann (header-only)
-# and OpenMP stay inside the library.
+# OpenMesh and Eigen appear in the public headers; OpenMP stays inside the
+# library.
 target_link_libraries(msdm
   PUBLIC OpenMeshCore OpenMeshTools Eigen3::Eigen
-  PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann> OpenMP::OpenMP_CXX)
+  PRIVATE OpenMP::OpenMP_CXX)
 target_link_libraries(msdm PRIVATE Ceres::ceres $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 
 # ---------------------------------------------------------------- tool

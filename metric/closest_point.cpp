@@ -1,31 +1,28 @@
 // Closest points on a triangle surface (SPEC, MSDM2 step 1).
 //
-// Search structure. Every triangle gets a bounding sphere (its smallest
-// enclosing ball: centre c_t, radius r_t). For a query q, dist(q, t) >=
-// |q - c_t| - r_t, so once some triangle at distance `best` is known, only
-// triangles with |q - c_t| <= best + r_t can do better. One kd-tree over all
-// centres would have to use the largest r_t of the whole surface in that
-// bound, which makes a surface mixing huge and tiny triangles slow. The
-// triangles are therefore bucketed by radius class (radii within a factor of
-// two), each class with its own nanoflann kd-tree and its own maximum radius R_k,
-// and each class is searched with the bound best + tol + R_k, shrinking as
-// `best` improves (a branch-and-bound result set plugged into nanoflann's
-// traversal). The bound is conservative, so the result is exact: the same
-// triangle and the same distance as a brute-force loop over all triangles.
+// Search structure: a tree of boxes (BoxTree), four children a node, over
+// the triangles in Morton order of their centroids, cut where the Morton
+// curve crosses octree cells; a leaf's triangles are also bounded by their
+// bounding spheres. For a query q, once some triangle at distance `best` is
+// known, a box or a sphere farther than best + tol(best) cannot hold a
+// better triangle (or a tie), and is skipped; the bound is conservative, so
+// the result is exact: the same triangle and the same distance as a
+// brute-force loop over all triangles. (It replaced nanoflann kd-trees over
+// the spheres' centres, one per class of radii: on the 112k dragon pair, 2
+// threads, the build takes 18 ms instead of 36-43 and the 112k queries 47 ms
+// instead of 77, with 6.6 exact triangle tests per query instead of 7.6;
+// bench/RESULTS.md.)
 //
-// Two kinds of surface defeat the spheres. A query far from a flat stretch
-// of surface finds every sphere of a whole disc of triangles within the best
-// distance; and the long spikes a mesh gets when many of its vertices are
-// moved onto one point (a writer that left them at the origin) have mostly
-// empty spheres that overlap everywhere. A query that needs more than
-// kSphereSearchBudget exact tests (sound meshes need at most a few hundred)
-// starts again in the fallback trees over the same triangles (Fallback,
-// built on the first such query; every later query goes there directly):
-// boxes, which a flat surface makes thin (bimba flattened onto a plane about
-// 4 units from it, bimba being about 1 across: 4,608 tests per query became
-// 537), and, for the triangles with a corner at a position shared by hundreds
-// of them, cones from that corner (the cow with 30 % of its vertices moved
-// onto one point: 932 tests per query from the cow's surface became 30).
+// One kind of surface defeats boxes and spheres alike: the long spikes a
+// mesh gets when many of its vertices are moved onto one point (a writer
+// that left them at the origin) have mostly empty bounds that overlap
+// everywhere. A query that needs more than kSearchBudget exact tests (sound
+// meshes need at most a few hundred) starts again in the fallback trees over
+// the same triangles (Fallback, built on the first such query; every later
+// query goes there directly): for the triangles with a corner at a position
+// shared by hundreds of them, cones from that corner (the cow with 30 % of
+// its vertices moved onto one point: 932 tests per query from the cow's
+// surface became 30), and a box tree for the others.
 //
 // Tie rule (SPEC): the winner is the lowest face index among the triangles
 // whose distance is <= dmin + tol(dmin), with
@@ -43,13 +40,16 @@
 #include "metric/radix_sort.h"
 
 #include <Eigen/Geometry>
-#include <nanoflann.hpp>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <omp.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <numeric>
@@ -161,36 +161,12 @@ struct CornersHash {
   }
 };
 
-// A member of a radius class: the triangle's corners (indices into the
-// index's own copy of the points: 24 bytes a member instead of 88 with the
-// corners inline), its face index and its own bounding-sphere radius.
+// A triangle of the index: its corners (indices into the index's own copy of
+// the points: 16 bytes a member instead of 80 with the corners inline) and
+// its face index.
 struct Member {
   std::array<int, 3> v;
   int face;
-  double radius;
-};
-
-// nanoflann dataset: the sphere centres of one radius class, xyz interleaved.
-struct CentreCloud {
-  const std::vector<double>* xyz = nullptr;
-  std::size_t kdtree_get_point_count() const { return xyz->size() / 3; }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const { return (*xyz)[3 * i + d]; }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const {
-    return false;
-  }
-};
-
-using CentreTree =
-    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CentreCloud>, CentreCloud, 3, std::uint32_t>;
-
-struct RadiusClass {
-  const std::vector<Vec3>* points = nullptr;  // the index's copy of the surface's points
-  std::vector<double> centres;      // 3 per member
-  std::vector<Member> members;      // member i, same order as the centres
-  double max_radius = 0.0;
-  CentreCloud cloud;
-  std::unique_ptr<CentreTree> tree;
 };
 
 // tie_tolerance (closest_point.h) bounds the ties; the tie rule itself is
@@ -242,27 +218,307 @@ void bounding_sphere(const Triangle& t, Vec3* centre, double* radius) {
   *radius = std::max({(t.a - o).norm(), (t.b - o).norm(), (t.c - o).norm()});
 }
 
-// The fallback search, for the queries the sphere search handles badly (see
-// Fallback below): trees over the same triangles whose nodes bound their
-// triangles by a volume, built on the first such query, searched depth first,
-// the nearer child first, a node skipped when its volume is farther than
-// best + tol(best) (the same margins as the sphere search: relative 1e-9 and
-// the slack). A volume holds its triangles, so a skipped triangle is beyond
-// the final minimum's tie limit: exact, the same candidates within that limit
-// and so the same answer as the sphere search.
-//
-// Two volumes. A box (BoxVolume): a query far from a flat stretch of surface
-// (a mesh flattened onto a plane, compared with the original from afar) finds
-// the centres of a whole disc of triangles within best + R of it, where the
-// triangles' own boxes, thin, exclude nearly all. A cone from a shared corner
-// (ConeVolume, see Fan).
+// The index's search tree: boxes, four children a node (BoxTree). The
+// members go in Morton order of their centroids, and a node's range of
+// members is cut where the Morton curve crosses from one octree cell to the
+// next (the highest bit in which the range's first and last codes differ,
+// as in a linear BVH), the largest part first, into up to four parts: a leaf
+// of up to kLeaf members, or a node of its own. So a node's boxes follow the
+// octree and stay tight (cuts at fixed positions along the curve made boxes
+// straddling two distant cells: twice the time per query). A node stores its
+// children's boxes side by side, in floats rounded outwards (a box still
+// holds its triangles), so the four distances to them are made at once; a
+// leaf's members are also bounded by their own bounding spheres before the
+// exact test. Searched depth first, the nearer children first, a box or a
+// sphere skipped when farther than best + tol(best) (search_reach): a
+// skipped triangle is beyond the final minimum's tie limit, so every
+// triangle within that limit is tested and kept (test_triangle), the same
+// answer as a scan of all triangles.
+class BoxTree {
+ public:
+  static constexpr int kWidth = 4;  // children a node
+  static constexpr int kLeaf = 4;   // most members a leaf
+
+  BoxTree() = default;
+  /// Over `list` (any order), in the Morton order of the box [lo, lo + extent].
+  BoxTree(const std::vector<Vec3>& points, std::vector<Member> list, const Vec3& lo, const Vec3& extent,
+          int threads) {
+    const std::int64_t n = std::int64_t(list.size());
+    if (n == 0) return;
+    // Sort keys: the Morton code's high bits, then the member's position in
+    // `list`, packed in one integer (distinct).
+    int index_bits = 1;
+    while ((std::int64_t(1) << index_bits) < n) ++index_bits;
+    std::vector<std::uint64_t> keys(static_cast<std::size_t>(n));
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) {
+      const Member& m = list[std::size_t(i)];
+      const Vec3 centroid = (points[m.v[0]] + points[m.v[1]] + points[m.v[2]]) / 3.0;
+      keys[std::size_t(i)] = (morton_code(centroid, lo, extent) >> index_bits << index_bits) | std::uint64_t(i);
+    }
+    // Stable, so sorting by the Morton bits alone keeps equal codes in `list`'s order.
+    radix_sort(keys, 64 - index_bits, [index_bits](std::uint64_t k) { return k >> index_bits; });
+    const std::uint64_t index_mask = (std::uint64_t(1) << index_bits) - 1;
+    members_.resize(std::size_t(n));
+    spheres_.resize(std::size_t(n));
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) {
+      const Member& m = list[std::size_t(keys[std::size_t(i)] & index_mask)];
+      members_[std::size_t(i)] = m;
+      const Triangle t{points[m.v[0]], points[m.v[1]], points[m.v[2]]};
+      Vec3 centre;
+      double r;
+      bounding_sphere(t, &centre, &r);
+      // The centre rounded to floats, the radius grown by the most that
+      // rounding moves it (2^-24 of each coordinate, or 2^-150 below the
+      // normal floats) and rounded up: the sphere still holds the triangle.
+      // (Not by reading the floats back: GCC 12 at -O3 vectorised that
+      // into c - c, taking the centre before its rounding.)
+      std::array<float, 4>& sp = spheres_[std::size_t(i)];
+      for (int k = 0; k < 3; ++k) sp[k] = float(centre[k]);
+      sp[3] = round_up((r + 0x1p-24 * centre.norm() + 0x1p-148) * (1.0 + 1e-6));
+      // Corners that are not finite, or a sphere beyond the floats' range
+      // (tested on the doubles, for the same reason): never skipped.
+      if (!(t.a.allFinite() && t.b.allFinite() && t.c.allFinite() && centre.cwiseAbs().maxCoeff() <= 1e38 &&
+            r <= 1e38))
+        sp = {0.0f, 0.0f, 0.0f, std::numeric_limits<float>::infinity()};
+    }
+    std::vector<Member>().swap(list);
+    keys_ = keys.data();
+    points_ = &points;
+    nodes_.reserve(std::size_t(n / 5 + 16));  // about n / 6 on the scans (a leaf holds 3 members on average)
+    nodes_.emplace_back();
+    fill(0, 0, int(n));
+    keys_ = nullptr;
+    points_ = nullptr;
+  }
+
+  const std::vector<Member>& members() const { return members_; }
+
+  /// Tests (test_triangle) every member within reach of q, the reach
+  /// shrinking with best. Stops, returning false, before the test that
+  /// would be the budget's + 1; `tests` counts them.
+  bool search(const Vec3& q, const std::vector<Vec3>& points, double absolute_tolerance, double slack, double& best,
+              std::vector<Candidate>& candidates, std::uint64_t budget, std::uint64_t& tests) const {
+    if (members_.empty()) return true;
+    double reach = std::numeric_limits<double>::infinity(), reach2 = reach;
+    auto lowered = [&] {
+      reach = search_reach(best, 0.0, absolute_tolerance, slack);
+      reach2 = reach * reach;
+    };
+    if (best < std::numeric_limits<double>::infinity()) lowered();
+    struct Entry {
+      int ref, count;  // count 0: node `ref`; else members ref .. ref + count - 1
+      double d2;       // squared distance to its box
+    };
+    Entry stack[(kWidth - 1) * kMaxDepth + 2];  // pending siblings: at most kWidth - 1 per level
+    int top = 0;
+    stack[top++] = {0, 0, 0.0};
+    while (top > 0) {
+      const Entry e = stack[--top];
+      if (e.d2 > reach2) continue;
+      if (e.count > 0) {
+        for (int i = e.ref, end = e.ref + e.count; i < end; ++i) {
+          const float* sp = spheres_[std::size_t(i)].data();
+          const double sx = q[0] - double(sp[0]), sy = q[1] - double(sp[1]), sz = q[2] - double(sp[2]);
+          const double sr = reach + double(sp[3]);
+          if (sx * sx + sy * sy + sz * sz > sr * sr) continue;
+          if (tests == budget) return false;
+          ++tests;
+          if (test_triangle(q, points, members_[std::size_t(i)], absolute_tolerance, best, candidates)) lowered();
+        }
+        continue;
+      }
+      const Node& node = nodes_[std::size_t(e.ref)];
+      double d2[kWidth];
+      box_distances(node, q, d2);
+      // The children within reach, nearest first (insertion sort), pushed
+      // farthest first so that the nearest is searched next. NaN distances
+      // (a query that is not finite) compare false: skipped.
+      int order[kWidth];
+      int m = 0;
+      for (int c = 0; c < node.children; ++c) {
+        if (!(d2[c] <= reach2)) continue;
+        int at = m++;
+        while (at > 0 && d2[order[at - 1]] > d2[c]) {
+          order[at] = order[at - 1];
+          --at;
+        }
+        order[at] = c;
+      }
+      for (int i = m - 1; i >= 0; --i) stack[top++] = {node.child[order[i]], node.count[order[i]], d2[order[i]]};
+    }
+    return true;
+  }
+
+ private:
+  static constexpr int kMaxDepth = 64;  // a node's parts share one more key bit than the node: <= 64 levels
+  struct FBox {
+    float lo[3], hi[3];
+  };
+  struct Node {
+    float lo[3][kWidth], hi[3][kWidth];  // child c's box: lo[k][c] .. hi[k][c] along axis k
+    int child[kWidth];                   // a node's index, or a leaf's first member
+    int count[kWidth];                   // 0: a node; else the leaf's number of members
+    int children;
+  };
+
+  // Squared distances from q to the node's four boxes (0 inside), in double
+  // arithmetic on the floats' exact values.
+  static void box_distances(const Node& node, const Vec3& q, double* out) {
+#if defined(__SSE2__)
+    __m128d s01 = _mm_setzero_pd(), s23 = _mm_setzero_pd();
+    const __m128d zero = _mm_setzero_pd();
+    for (int k = 0; k < 3; ++k) {
+      const __m128d qk = _mm_set1_pd(q[k]);
+      const __m128 lo = _mm_loadu_ps(node.lo[k]), hi = _mm_loadu_ps(node.hi[k]);
+      const __m128d lo01 = _mm_cvtps_pd(lo), lo23 = _mm_cvtps_pd(_mm_movehl_ps(lo, lo));
+      const __m128d hi01 = _mm_cvtps_pd(hi), hi23 = _mm_cvtps_pd(_mm_movehl_ps(hi, hi));
+      // max(lo - q, q - hi, 0) per box (a NaN difference gives 0: never skipped)
+      const __m128d d01 = _mm_max_pd(_mm_max_pd(_mm_sub_pd(lo01, qk), _mm_sub_pd(qk, hi01)), zero);
+      const __m128d d23 = _mm_max_pd(_mm_max_pd(_mm_sub_pd(lo23, qk), _mm_sub_pd(qk, hi23)), zero);
+      s01 = _mm_add_pd(s01, _mm_mul_pd(d01, d01));
+      s23 = _mm_add_pd(s23, _mm_mul_pd(d23, d23));
+    }
+    _mm_storeu_pd(out, s01);
+    _mm_storeu_pd(out + 2, s23);
+#else
+    for (int c = 0; c < kWidth; ++c) {
+      double s = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        const double below = double(node.lo[k][c]) - q[k], above = q[k] - double(node.hi[k][c]);
+        const double d = below > above ? below : above;
+        const double d0 = d > 0.0 ? d : 0.0;
+        s += d0 * d0;
+      }
+      out[c] = s;
+    }
+#endif
+  }
+
+  // A member's box, rounded outwards; all of space for a triangle with a
+  // corner that is not finite (never skipped: its distance is NaN or
+  // infinite, it never wins).
+  FBox member_box(const Member& m) const {
+    const Vec3 &a = (*points_)[m.v[0]], &b = (*points_)[m.v[1]], &c = (*points_)[m.v[2]];
+    FBox out;
+    const bool finite = a.allFinite() && b.allFinite() && c.allFinite();
+    for (int k = 0; k < 3; ++k) {
+      out.lo[k] = finite ? round_down(std::min({a[k], b[k], c[k]})) : -std::numeric_limits<float>::infinity();
+      out.hi[k] = finite ? round_up(std::max({a[k], b[k], c[k]})) : std::numeric_limits<float>::infinity();
+    }
+    return out;
+  }
+
+  // Where members [b, e) (e - b >= 2) are cut: at the first key with the
+  // highest bit in which the range's first and last keys differ set.
+  int split(int b, int e) const {
+    const std::uint64_t x = keys_[b], y = keys_[e - 1];
+    const std::uint64_t bit = std::uint64_t(1) << (63 - __builtin_clzll(x ^ y));
+    int lo = b + 1, hi = e - 1;  // the keys are sorted: the first with the bit is in (b, e - 1]
+    while (lo < hi) {
+      const int mid = lo + (hi - lo) / 2;
+      if (keys_[mid] & bit)
+        hi = mid;
+      else
+        lo = mid + 1;
+    }
+    return lo;
+  }
+
+  // Node `at` over members [b, e): up to kWidth parts, each a leaf or a node
+  // of its own (made here, depth first). Returns the range's box.
+  FBox fill(int at, int b, int e) {
+    int part[kWidth + 1] = {b, e};
+    int parts = 1;
+    while (parts < kWidth) {  // cut the largest part that is not a leaf
+      int widest = -1;
+      for (int i = 0; i < parts; ++i)
+        if (part[i + 1] - part[i] > kLeaf && (widest < 0 || part[i + 1] - part[i] > part[widest + 1] - part[widest]))
+          widest = i;
+      if (widest < 0) break;
+      const int cut = split(part[widest], part[widest + 1]);
+      for (int i = parts + 1; i > widest + 1; --i) part[i] = part[i - 1];
+      part[widest + 1] = cut;
+      ++parts;
+    }
+    constexpr float kInf = std::numeric_limits<float>::infinity();
+    const FBox empty{{kInf, kInf, kInf}, {-kInf, -kInf, -kInf}};
+    FBox all = empty;
+    Node node{};
+    node.children = parts;
+    for (int c = 0; c < kWidth; ++c) {
+      FBox box = empty;  // the slots past `parts` stay empty (never searched)
+      if (c < parts) {
+        const int pb = part[c], pe = part[c + 1];
+        if (pe - pb <= kLeaf) {
+          for (int i = pb; i < pe; ++i) box = merge(box, member_box(members_[std::size_t(i)]));
+          node.child[c] = pb;
+          node.count[c] = pe - pb;
+        } else {
+          const int child = int(nodes_.size());
+          nodes_.emplace_back();
+          box = fill(child, pb, pe);
+          node.child[c] = child;
+          node.count[c] = 0;
+        }
+        all = merge(all, box);
+      }
+      for (int k = 0; k < 3; ++k) {
+        node.lo[k][c] = box.lo[k];
+        node.hi[k][c] = box.hi[k];
+      }
+    }
+    nodes_[std::size_t(at)] = node;
+    return all;
+  }
+
+  static FBox merge(const FBox& x, const FBox& y) {
+    FBox out;
+    for (int k = 0; k < 3; ++k) {
+      out.lo[k] = std::min(x.lo[k], y.lo[k]);
+      out.hi[k] = std::max(x.hi[k], y.hi[k]);
+    }
+    return out;
+  }
+
+  // A float below x and one above it: the nearest float, moved one step out
+  // (always: a test of whether the rounding went up or down compares
+  // double(float(x)) with x, which the compiler may fold, see above).
+  static float round_down(double x) { return step(float(x), -1); }
+  static float round_up(double x) { return step(float(x), 1); }
+  // std::nextafter(f, dir * infinity), inlined (a call per coordinate was a
+  // twentieth of the build): the next float in the integer order of the bits.
+  static float step(float f, int dir) {
+    if (std::isnan(f) || f == dir * std::numeric_limits<float>::infinity()) return f;
+    if (f == 0.0f) return dir * std::numeric_limits<float>::denorm_min();
+    std::uint32_t bits;
+    std::memcpy(&bits, &f, sizeof bits);
+    bits = (f > 0.0f) == (dir > 0) ? bits + 1 : bits - 1;  // away from 0, or towards it
+    std::memcpy(&f, &bits, sizeof f);
+    return f;
+  }
+
+  std::vector<Member> members_;                // in leaf order
+  std::vector<std::array<float, 4>> spheres_;  // member i's bounding sphere: centre, radius
+  std::vector<Node> nodes_;                    // nodes_[0] the root
+  const std::uint64_t* keys_ = nullptr;        // while building: the members' sort keys
+  const std::vector<Vec3>* points_ = nullptr;  // while building: the corners
+};
+
+// The fallback's cones (see Fallback below): a tree over the triangles of
+// one fan whose nodes bound their triangles by a volume, built on the first
+// query that needs it, searched depth first, the nearer child first, a node
+// skipped when its volume is farther than best + tol(best) (search_reach). A
+// volume holds its triangles, so a skipped triangle is beyond the final
+// minimum's tie limit: exact, the same candidates within that limit and so
+// the same answer as BoxTree. A box (BoxVolume) bounds a cone's points too.
 struct BoxVolume {
   Vec3 lo, hi;
   static BoxVolume of_triangle(const Vec3& a, const Vec3& b, const Vec3& c) {
     return {a.cwiseMin(b).cwiseMin(c), a.cwiseMax(b).cwiseMax(c)};
   }
   static BoxVolume merge(const BoxVolume& a, const BoxVolume& b) { return {a.lo.cwiseMin(b.lo), a.hi.cwiseMax(b.hi)}; }
-  Vec3 key() const { return 0.5 * (lo + hi); }
   /// Distance from q to the box (0 inside).
   double bound(const Vec3& q) const {
     double s = 0.0;
@@ -483,10 +739,10 @@ constexpr int kFanTriangles = 256;  // triangles sharing a corner position to ma
 constexpr int kMaxFans = 64;        // the largest ones; each costs every fallback query a distance
 
 struct Fallback {
-  std::unique_ptr<VolumeTree<BoxVolume>> boxes;  // the triangles in no fan
-  std::vector<VolumeTree<ConeVolume>> fans;      // none empty (a query pays each root's bound)
+  BoxTree boxes;                             // the triangles in no fan
+  std::vector<VolumeTree<ConeVolume>> fans;  // none empty (a query pays each root's bound)
 
-  Fallback(const std::vector<Vec3>& points, const std::vector<Member>& all) {
+  Fallback(const std::vector<Vec3>& points, const std::vector<Member>& all, const Vec3& lo, const Vec3& extent) {
     auto corner = [&](const Member& m, int k) -> Vec3 { return points[m.v[k]] + Vec3::Zero(); };  // -0 as 0
     // Triangles per corner position (each triangle once per distinct position).
     std::unordered_map<Vec3, int, PointHash> count;
@@ -510,7 +766,6 @@ struct Fallback {
     std::vector<std::vector<Member>> fan_members(big.size());
     std::vector<std::vector<ConeVolume>> cones(big.size());
     std::vector<Member> rest;
-    std::vector<BoxVolume> boxes_of_rest;
     for (const Member& m : all) {
       // The fan of the corner whose fan comes first, if any.
       int best_fan = -1, at = -1;
@@ -533,9 +788,8 @@ struct Fallback {
         }
       }
       rest.push_back(m);
-      boxes_of_rest.push_back(BoxVolume::of_triangle(points[m.v[0]], points[m.v[1]], points[m.v[2]]));
     }
-    boxes = std::make_unique<VolumeTree<BoxVolume>>(std::move(rest), boxes_of_rest);
+    boxes = BoxTree(points, std::move(rest), lo, extent, 1);
     for (std::size_t i = 0; i < big.size(); ++i)
       if (!fan_members[i].empty()) fans.emplace_back(std::move(fan_members[i]), cones[i]);
   }
@@ -544,8 +798,14 @@ struct Fallback {
 }  // namespace
 
 struct ClosestPointIndex::Impl {
+  /// The index over `triangles`, with the given search constants or (null)
+  /// closest_point_tolerance's.
+  Impl(const std::vector<Vec3>& points, const std::vector<std::array<int, 3>>& triangles,
+       const ClosestPointTolerance* given, int threads);
+
   std::vector<Vec3> points;  // copy: the index does not depend on the caller's arrays
-  std::vector<std::unique_ptr<RadiusClass>> classes;  // searched in this order (most populated first)
+  Vec3 lo, extent;           // the box of the Morton codes
+  BoxTree tree;
   double absolute_tolerance = 0.0;   // 1e-14 * diagonal
   double slack = 0.0;                // absolute search margin for coordinate rounding
   mutable std::once_flag fallback_once;  // the fallback trees, built on the first query that needs them
@@ -566,102 +826,29 @@ thread_local std::uint64_t triangle_tests = 0;  // detail::closest_point_tests()
 
 std::uint64_t detail::closest_point_tests() { return triangle_tests; }
 
-namespace {
-
-// nanoflann result set doing branch and bound: each centre the traversal
-// reports is tested exactly against its triangle, and the search radius it
-// reports back shrinks with the best distance found so far.
-class BoundedSearch {
- public:
-  BoundedSearch(double absolute_tolerance, double slack, const RadiusClass& cls, const Vec3& q, double* best,
-                std::vector<Candidate>* candidates, std::uint64_t budget)
-      : absolute_tolerance_(absolute_tolerance), slack_(slack), cls_(cls), q_(q), best_(best),
-        candidates_(candidates), budget_(budget) {
-    update_radius();
-  }
-
-  bool addPoint(double centre_dist2, std::uint32_t i) {
-    // nanoflann bounds the class with its largest radius; the triangle's own
-    // sphere often excludes it without the exact test.
-    const Member& m = cls_.members[i];
-    const double reach = search_reach(*best_, m.radius, absolute_tolerance_, slack_);
-    if (centre_dist2 > reach * reach) return true;
-    if (tests_ == budget_) {  // too many for this search: stop it (closest() takes the fallback trees)
-      over_ = true;
-      return false;
-    }
-    ++tests_;
-    if (test_triangle(q_, *cls_.points, m, absolute_tolerance_, *best_, *candidates_)) update_radius();
-    return true;
-  }
-  double worstDist() const { return radius2_; }
-  bool full() const { return true; }
-  std::uint64_t tests() const { return tests_; }
-  bool over_budget() const { return over_; }
-
- private:
-  void update_radius() {
-    const double best = *best_;
-    if (!(best < std::numeric_limits<double>::infinity())) {
-      radius2_ = std::numeric_limits<double>::infinity();
-      return;
-    }
-    // dist(q, t) >= |q - c_t| - R: a triangle within best + tol has its centre
-    // within best + tol + R. The margins absorb the rounding of the centres,
-    // radii, distances and of nanoflann's cell distances: relative to the
-    // radius, and absolute (slack) for the rounding of coordinates far from
-    // the origin; the floor keeps a zero radius inclusive (nanoflann tests
-    // dist < radius).
-    const double r = search_reach(best, cls_.max_radius, absolute_tolerance_, slack_);
-    radius2_ = std::max(r * r, std::numeric_limits<double>::min());
-  }
-
-  double absolute_tolerance_;
-  double slack_;
-  const RadiusClass& cls_;
-  const Vec3& q_;
-  double* best_;
-  std::vector<Candidate>* candidates_;
-  double radius2_ = 0.0;
-  std::uint64_t tests_ = 0;  // exact triangle tests made
-  std::uint64_t budget_;     // the most tests it may make
-  bool over_ = false;        // stopped at the budget
-};
-
-}  // namespace
-
-// Exact tests the sphere search may make for one query before it hands the
-// query to the fallback trees. The most measured on sound meshes: 235 (a vertex of
-// the 438k dragon against its noisy copy; 118 at 112k, at most 36 on the
-// mepp2 pairs); a vertex of bimba against bimba flattened onto a plane about
-// 4 units away made 4,608.
-constexpr std::uint64_t kSphereSearchBudget = 512;
+// Exact tests the tree search may make for one query before it hands the
+// query to the fallback trees. The most measured on sound meshes: 343 (a
+// vertex of the 438k dragon's noisy copy onto the dragon; 159 at 112k, at
+// most 31 on the mepp2 pairs); bimba against bimba flattened onto a plane
+// about 4 units away, 99 (a search by spheres alone made 4,608).
+constexpr std::uint64_t kSearchBudget = 512;
 
 SurfacePoint ClosestPointIndex::Impl::closest(const Vec3& q, std::vector<Candidate>& candidates) const {
   candidates.clear();
   double best = std::numeric_limits<double>::infinity();
-  // Once a query needed the fallback, the surface is one the spheres bound
+  // Once a query needed the fallback, the surface is one the boxes bound
   // badly, and its neighbours likely need it too: every query goes there
   // (both searches give the same answer, so which query goes where, which
   // depends on the threads' timing, changes no result).
   bool over = fallback_ready.load(std::memory_order_acquire);
-  const double query[3] = {q.x(), q.y(), q.z()};
   std::uint64_t tests = 0;
-  for (std::size_t k = 0; k < classes.size() && !over; ++k) {
-    const auto& cls = classes[k];
-    BoundedSearch search(absolute_tolerance, slack, *cls, q, &best, &candidates, kSphereSearchBudget - tests);
-    cls->tree->findNeighbors(search, query, nanoflann::SearchParams());
-    tests += search.tests();
-    over = search.over_budget();
-  }
+  if (!over) over = !tree.search(q, points, absolute_tolerance, slack, best, candidates, kSearchBudget, tests);
   triangle_tests += tests;
   if (over) {
-    // The fallback trees (from the start, for a query the spheres gave up
+    // The fallback trees (from the start, for a query the tree gave up
     // on): the same answer; see VolumeTree.
     std::call_once(fallback_once, [this] {
-      std::vector<Member> all;
-      for (const auto& cls : classes) all.insert(all.end(), cls->members.begin(), cls->members.end());
-      fallback = std::make_unique<Fallback>(points, all);
+      fallback = std::make_unique<Fallback>(points, tree.members(), lo, extent);
       fallback_ready.store(true, std::memory_order_release);
     });
     candidates.clear();
@@ -676,7 +863,9 @@ SurfacePoint ClosestPointIndex::Impl::closest(const Vec3& q, std::vector<Candida
 void ClosestPointIndex::Impl::closest_by_fallback(const Vec3& q, std::vector<Candidate>& candidates,
                                                   double& best) const {
   const Fallback& f = *fallback;
-  std::uint64_t tests = f.boxes->search(q, points, absolute_tolerance, slack, best, candidates);
+  std::uint64_t tests = 0;
+  f.boxes.search(q, points, absolute_tolerance, slack, best, candidates, std::numeric_limits<std::uint64_t>::max(),
+                 tests);
   for (const VolumeTree<ConeVolume>& fan : f.fans) {
     // A fan wholly beyond reach costs one distance (its root's cheapest bound).
     const ConeVolume& root = fan.nodes[0].volume;
@@ -696,22 +885,36 @@ void used_bounding_box(const std::vector<Vec3>& points, const std::vector<std::a
   if (!alive.empty() && alive.size() != triangles.size())
     throw Error("closest-point index: " + std::to_string(alive.size()) + " alive flags for " +
                 std::to_string(triangles.size()) + " faces");
-  const int nv = int(points.size());
+  const unsigned nv = unsigned(points.size());
   bool any = false;
+  Vec3 l = Vec3::Constant(std::numeric_limits<double>::infinity()), h = -l;
   for (std::size_t f = 0; f < triangles.size(); ++f) {
     if (!alive.empty() && !alive[f]) continue;
+    const std::array<int, 3>& t = triangles[f];
+    if (unsigned(t[0]) >= nv || unsigned(t[1]) >= nv || unsigned(t[2]) >= nv) {
+      const int v = unsigned(t[0]) >= nv ? t[0] : unsigned(t[1]) >= nv ? t[1] : t[2];
+      throw Error("closest-point index: face " + std::to_string(f) + " refers to vertex " + std::to_string(v) +
+                  ", out of range (" + std::to_string(nv) + " vertices)");
+    }
+    any = true;
     for (int k = 0; k < 3; ++k) {
-      const int v = triangles[f][k];
-      if (v < 0 || v >= nv)
-        throw Error("closest-point index: face " + std::to_string(f) + " refers to vertex " + std::to_string(v) +
-                    ", out of range (" + std::to_string(nv) + " vertices)");
-      if (!any) *lo = *hi = points[v];
-      any = true;
-      *lo = lo->cwiseMin(points[v]);
-      *hi = hi->cwiseMax(points[v]);
+      l = l.cwiseMin(points[std::size_t(t[k])]);
+      h = h.cwiseMax(points[std::size_t(t[k])]);
     }
   }
   if (!any) throw Error("closest-point index: the surface has no triangle");
+  *lo = l;
+  *hi = h;
+}
+
+// closest_point_tolerance from the box of the vertices used.
+ClosestPointTolerance tolerance_of_box(const Vec3& lo, const Vec3& hi) {
+  ClosestPointTolerance out;
+  out.absolute_tolerance = 1e-14 * (hi - lo).norm();
+  // Differences of coordinates of magnitude |x| carry an error of ~eps |x|;
+  // 1e-12 |x| covers it many times over.
+  out.slack = 1e-12 * std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
+  return out;
 }
 
 }  // namespace
@@ -721,143 +924,70 @@ ClosestPointTolerance closest_point_tolerance(const std::vector<Vec3>& points,
                                               const std::vector<char>& alive) {
   Vec3 lo, hi;
   used_bounding_box(points, triangles, alive, &lo, &hi);
-  ClosestPointTolerance out;
-  out.absolute_tolerance = 1e-14 * (hi - lo).norm();
-  // Differences of coordinates of magnitude |x| carry an error of ~eps |x|;
-  // 1e-12 |x| covers it many times over.
-  out.slack = 1e-12 * std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
-  return out;
+  return tolerance_of_box(lo, hi);
 }
 
 ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std::vector<std::array<int, 3>>& triangles,
                                      int threads)
-    : ClosestPointIndex(points, triangles, closest_point_tolerance(points, triangles), threads) {}
+    : impl_(std::make_unique<Impl>(points, triangles, nullptr, threads)) {}
 
 ClosestPointIndex::ClosestPointIndex(const std::vector<Vec3>& points, const std::vector<std::array<int, 3>>& triangles,
                                      const ClosestPointTolerance& tolerance, int threads)
-    : impl_(std::make_unique<Impl>()) {
+    : impl_(std::make_unique<Impl>(points, triangles, &tolerance, threads)) {}
+
+ClosestPointIndex::Impl::Impl(const std::vector<Vec3>& pts, const std::vector<std::array<int, 3>>& triangles,
+                              const ClosestPointTolerance* given, int threads) {
   const int n_threads = resolve_threads(threads);
-  if (!(tolerance.absolute_tolerance >= 0.0 && tolerance.absolute_tolerance < std::numeric_limits<double>::infinity() &&
-        tolerance.slack >= 0.0 && tolerance.slack < std::numeric_limits<double>::infinity()))
+  if (given && !(given->absolute_tolerance >= 0.0 &&
+                 given->absolute_tolerance < std::numeric_limits<double>::infinity() && given->slack >= 0.0 &&
+                 given->slack < std::numeric_limits<double>::infinity()))
     throw Error("closest-point index: the tolerance and the slack must be finite and non-negative");
+  const std::vector<Vec3>& points = pts;
   Vec3 lo, hi;
   used_bounding_box(points, triangles, {}, &lo, &hi);
-  impl_->points = points;
-  impl_->absolute_tolerance = tolerance.absolute_tolerance;
-  impl_->slack = tolerance.slack;
+  const ClosestPointTolerance tolerance = given ? *given : tolerance_of_box(lo, hi);
+  this->points = points;
+  absolute_tolerance = tolerance.absolute_tolerance;
+  slack = tolerance.slack;
 
   const std::int64_t nf = std::int64_t(triangles.size());
-  {  // the temporaries are released before the trees are built (peak memory)
-    // Radii only: the centres are recomputed where they are stored (the same
-    // bits), so that no array of them is needed meanwhile.
-    std::vector<double> radius(nf);
-    std::vector<char> is_flat(nf);
+  // A flat triangle (a point or a segment) whose corners, in order, are those
+  // of an earlier flat triangle can never win: its distance is that of the
+  // earlier one, bit for bit (the same computation on the same coordinates),
+  // and the tie rule takes the lower face index. Such copies are left out, so
+  // that thousands of them stacked at one point or along one segment (junk of
+  // a broken exporter; a mesh quantized to a few bits, whose collapsed faces
+  // pile up between a few lattice positions) do not make every query near
+  // them test them all. Only flat triangles are hashed: a sound mesh has few.
+  std::vector<char> is_flat(nf);
 #pragma omp parallel for num_threads(n_threads) schedule(static)
+  for (std::int64_t f = 0; f < nf; ++f) {
+    const Vec3 &a = points[triangles[f][0]], &b = points[triangles[f][1]], &c = points[triangles[f][2]];
+    const Vec3 ab = b - a, ac = c - a;
+    is_flat[f] = flat(ab, ac, ab.cross(ac).squaredNorm());
+  }
+  std::vector<int> kept;  // faces
+  kept.reserve(std::size_t(nf));
+  {
+    std::unordered_set<Corners, CornersHash> seen;
     for (std::int64_t f = 0; f < nf; ++f) {
-      const Triangle t{points[triangles[f][0]], points[triangles[f][1]], points[triangles[f][2]]};
-      Vec3 centre;
-      bounding_sphere(t, &centre, &radius[f]);
-      const Vec3 ab = t.b - t.a, ac = t.c - t.a;
-      is_flat[f] = flat(ab, ac, ab.cross(ac).squaredNorm());
-    }
-
-    // Radius classes: from the largest radius R down, a class takes every
-    // remaining triangle of radius >= R / 2 (so its bound uses at most twice a
-    // member's own radius); triangles of radius 0 join the last class. The cuts
-    // follow the data, so a mesh of near-uniform triangles gets a single class.
-    // One pass over the triangles per class.
-    // A flat triangle (a point or a segment) whose corners, in order, are
-    // those of an earlier flat triangle can never win: its distance is that of
-    // the earlier one, bit for bit (the same computation on the same
-    // coordinates), and the tie rule takes the lower face index. Such copies
-    // are left out (class -2), so that thousands of them stacked at one point
-    // or along one segment (junk of a broken exporter; a mesh quantized to a
-    // few bits, whose collapsed faces pile up between a few lattice
-    // positions) do not make every query near them test them all. Only flat
-    // triangles are hashed: a sound mesh has few.
-    std::vector<int> class_of(nf, -1);
-    {
-      std::unordered_set<Corners, CornersHash> seen;
-      for (std::int64_t f = 0; f < nf; ++f)
-        if (is_flat[f]) {
-          // + 0: -0 as 0 (they compare equal, and give the same distances)
-          const Corners t{points[triangles[f][0]] + Vec3::Zero(), points[triangles[f][1]] + Vec3::Zero(),
-                          points[triangles[f][2]] + Vec3::Zero()};
-          if (t.a.allFinite() && t.b.allFinite() && t.c.allFinite() && !seen.insert(t).second) class_of[f] = -2;
-        }
-    }
-    std::vector<char>().swap(is_flat);
-    int n_classes = 0;
-    double top = 0.0;
-    for (std::int64_t f = 0; f < nf; ++f) top = std::max(top, radius[f]);
-    while (top > 0.0) {
-      const double cut = 0.5 * top;
-      double next = 0.0;
-      for (std::int64_t f = 0; f < nf; ++f) {
-        if (class_of[f] != -1) continue;  // classed, or left out
-        if (radius[f] >= cut)
-          class_of[f] = n_classes;
-        else
-          next = std::max(next, radius[f]);
+      if (is_flat[f]) {
+        // + 0: -0 as 0 (they compare equal, and give the same distances)
+        const Corners t{points[triangles[f][0]] + Vec3::Zero(), points[triangles[f][1]] + Vec3::Zero(),
+                        points[triangles[f][2]] + Vec3::Zero()};
+        if (t.a.allFinite() && t.b.allFinite() && t.c.allFinite() && !seen.insert(t).second) continue;
       }
-      ++n_classes;
-      top = next;
-    }
-    if (n_classes == 0) n_classes = 1;  // every triangle is a point
-    std::vector<std::vector<int>> members(n_classes);
-    for (std::int64_t f = 0; f < nf; ++f)
-      if (class_of[f] != -2) members[class_of[f] >= 0 ? class_of[f] : n_classes - 1].push_back(int(f));
-    std::vector<int>().swap(class_of);
-
-    // Within a class, members go in Morton order of their centroids, so that
-    // the triangles one kd-tree leaf tests lie close together in memory (this
-    // also halves the tree's build time). Sort keys: the Morton code's high
-    // bits, then the member's position, packed in one integer. (The order
-    // changes no result: the search is exact and the tie rule picks by face
-    // index.)
-    const Vec3 extent = (hi - lo).cwiseMax(Vec3::Constant(std::numeric_limits<double>::min()));
-    for (std::vector<int>& list : members) {
-      const std::int64_t n = std::int64_t(list.size());
-      int index_bits = 1;
-      while ((std::int64_t(1) << index_bits) < n) ++index_bits;
-      std::vector<std::uint64_t> keys(n);
-#pragma omp parallel for num_threads(n_threads) schedule(static)
-      for (std::int64_t i = 0; i < n; ++i) {
-        const auto& t = triangles[list[i]];
-        const Vec3 centroid = (points[t[0]] + points[t[1]] + points[t[2]]) / 3.0;
-        keys[i] = (morton_code(centroid, lo, extent) >> index_bits << index_bits) | std::uint64_t(i);
-      }
-      radix_sort(keys, 64, [](std::uint64_t k) { return k; });  // distinct keys: any sort gives this order
-      const std::uint64_t index_mask = (std::uint64_t(1) << index_bits) - 1;
-
-      auto cls = std::make_unique<RadiusClass>();  // on the heap: its tree refers to cls->cloud
-      cls->points = &impl_->points;
-      cls->centres.resize(3 * n);
-      cls->members.resize(n);
-      double max_radius = 0.0;
-#pragma omp parallel for num_threads(n_threads) schedule(static) reduction(max : max_radius)
-      for (std::int64_t i = 0; i < n; ++i) {
-        const int f = list[keys[i] & index_mask];
-        const Triangle t{points[triangles[f][0]], points[triangles[f][1]], points[triangles[f][2]]};
-        Vec3 centre;
-        double r;
-        bounding_sphere(t, &centre, &r);
-        for (int k = 0; k < 3; ++k) cls->centres[3 * i + k] = centre[k];
-        cls->members[i] = {triangles[f], f, radius[f]};
-        max_radius = std::max(max_radius, radius[f]);
-      }
-      cls->max_radius = max_radius;
-      cls->cloud.xyz = &cls->centres;
-      impl_->classes.push_back(std::move(cls));
-      std::vector<int>().swap(list);
+      kept.push_back(int(f));
     }
   }
-  for (auto& cls : impl_->classes)
-    cls->tree = std::make_unique<CentreTree>(3, cls->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(8));
-  // Search the most populated classes first: they most likely hold the
-  // nearest triangle, and a small `best` found early prunes the others.
-  std::stable_sort(impl_->classes.begin(), impl_->classes.end(),
-                   [](const auto& x, const auto& y) { return x->members.size() > y->members.size(); });
+  std::vector<char>().swap(is_flat);
+
+  std::vector<Member> members(kept.size());
+  for (std::size_t i = 0; i < kept.size(); ++i) members[i] = {triangles[std::size_t(kept[i])], kept[i]};
+  std::vector<int>().swap(kept);
+  this->lo = lo;
+  extent = (hi - lo).cwiseMax(Vec3::Constant(std::numeric_limits<double>::min()));
+  tree = BoxTree(this->points, std::move(members), this->lo, extent, n_threads);
 }
 
 ClosestPointIndex::ClosestPointIndex(const Surface& surface, int threads)

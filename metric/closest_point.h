@@ -85,12 +85,12 @@ inline SurfacePoint pick_tie_winner(const std::vector<ClosestCandidate>& candida
 
 }  // namespace detail
 
-/// Closest-point queries against one surface: nanoflann kd-trees over the
-/// triangles' bounding spheres (trees of boxes and of cones from shared
-/// corners where the spheres prune badly: queries far from a flat surface,
-/// spikes left by vertices moved onto one point), exact point-triangle
-/// distance on the candidates. Correct also where the nearest vertex does not
-/// belong to the nearest triangle.
+/// Closest-point queries against one surface: a tree of boxes over the
+/// triangles (four children a node, the triangles in Morton order; bounding
+/// spheres at the leaves; trees of cones from shared corners where boxes and
+/// spheres prune badly: spikes left by vertices moved onto one point), exact
+/// point-triangle distance on the candidates. Correct also where the nearest
+/// vertex does not belong to the nearest triangle.
 ///
 /// Tie rule (SPEC): among the triangles whose distance is within 1e-12
 /// (relative) of the minimum, the one with the lowest face index wins.

@@ -5,7 +5,7 @@ set -euo pipefail
 
 MSDM_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${BUILD_DIR:-$MSDM_ROOT/build}"
-PACKAGES=(cmake g++ make libopenmesh-dev libeigen3-dev libceres-dev libnanoflann-dev libfmt-dev doctest-dev
+PACKAGES=(cmake g++ make libopenmesh-dev libeigen3-dev libceres-dev libfmt-dev doctest-dev
           libcgal-dev libcli11-dev nlohmann-json3-dev)
 
 msdm_install_packages() {

@@ -156,6 +156,18 @@ TEST_CASE("ClosestPointIndex matches brute force far from the origin") {
   compare_with_brute_force(s.points, s.triangles, queries);
 }
 
+TEST_CASE("ClosestPointIndex matches brute force beyond the range of floats") {
+  // The index keeps its boxes and spheres in floats rounded outwards; a
+  // surface whose coordinates floats cannot hold (1e39) gets boxes that
+  // reach to infinity and spheres of infinite radius: they prune less, and
+  // the answers stay exact.
+  msdm::Surface s = surface_of(msdm::test::add_noise(msdm::test::make_sphere(1.0, 2), 0.01, 21));
+  for (Vec3& p : s.points) p = 1e39 * p + Vec3(3e39, 0.0, -2e39);
+  auto queries = near_surface(s.points, s.triangles, 400, 2e37, 22);
+  queries.insert(queries.end(), s.points.begin(), s.points.begin() + 100);
+  compare_with_brute_force(s.points, s.triangles, queries);
+}
+
 TEST_CASE("ClosestPointIndex matches brute force on huge and tiny triangles mixed") {
   std::vector<Vec3> points;
   Triangles tris;
@@ -368,10 +380,9 @@ TEST_CASE("thousands of point triangles stacked at one point: exact, and a query
 TEST_CASE("queries far above a flat surface: exact, and the work per query stays bounded") {
   // A mesh flattened onto a plane and compared from afar: seen from a query
   // 4 sizes above, the bounding spheres of a whole disc of triangles reach
-  // within the best distance, and the sphere search tested thousands per
-  // query (4,608 for bimba flattened). Such a query goes to the box tree,
-  // whose boxes of a flat surface have no thickness: the same answers, a few
-  // tests more than the sphere search's budget of 512.
+  // within the best distance, and a search by spheres alone tested thousands
+  // per query (4,608 for bimba flattened). The index's boxes of a flat
+  // surface have no thickness: the same answers, a few dozen tests.
   const msdm::Surface plane = surface_of(msdm::test::make_plane(1.0, 60));  // 7,200 triangles on z = 0
   std::vector<Vec3> queries = random_points(200, Vec3(-0.6, -0.6, 3.5), Vec3(0.6, 0.6, 4.5), 11);
   for (int k = 0; k < 20; ++k) queries.push_back(plane.points[std::size_t(k * 97) % plane.points.size()] + Vec3(0, 0, 4));
@@ -383,7 +394,7 @@ TEST_CASE("queries far above a flat surface: exact, and the work per query stays
     index.closest(q);
     most = std::max(most, msdm::detail::closest_point_tests() - before);
   }
-  CHECK(most < 700);
+  CHECK(most < 100);
   MESSAGE("most exact tests for one query 4 sizes above the plane: ", most);
 }
 
@@ -468,8 +479,9 @@ TEST_CASE("a mesh with a third of its vertices moved onto one point: exact, and 
 TEST_CASE("a corner position shared by hundreds of wide triangles only: exact, no empty fan") {
   // Hundreds of triangles with a right angle at one position (a coarse
   // lattice makes such corners) are all too wide for a cone from there, so
-  // that position's fan has no member; queries far above a plane beside them
-  // make the index build its fallback trees, fans included.
+  // that position's fan has no member. A bundle of a thousand spikes from
+  // another point, whose boxes and spheres all hold a query among them,
+  // makes the index build its fallback trees, fans included.
   const msdm::Surface plane = surface_of(msdm::test::make_plane(1.0, 60));  // 7,200 triangles on z = 0
   std::vector<Vec3> points = plane.points;
   Triangles tris = plane.triangles;
@@ -480,9 +492,26 @@ TEST_CASE("a corner position shared by hundreds of wide triangles only: exact, n
     points.insert(points.end(), {p, p + Vec3(s, 0.0, 0.0), p + Vec3(0.0, s, 0.0)});
     tris.push_back({i, i + 1, i + 2});
   }
+  const Vec3 apex(-0.3, 0.2, -2.0), target(0.3, -0.2, -0.2);
+  for (int k = 0; k < 1000; ++k) {
+    const int i = int(points.size());
+    const double t = 0.00628 * k;
+    const Vec3 b = target + 0.05 * Vec3(std::cos(t), std::sin(t), 0.0);
+    points.insert(points.end(), {apex, b, b + Vec3(1e-3, 0.0, 1e-3)});
+    tris.push_back({i, i + 1, i + 2});
+  }
   std::vector<Vec3> queries = random_points(200, Vec3(-0.6, -0.6, 3.5), Vec3(0.6, 0.6, 4.5), 17);
   const std::vector<Vec3> below = random_points(100, Vec3(-0.2, -0.2, -1.5), Vec3(0.4, 0.4, -0.5), 18);
   queries.insert(queries.end(), below.begin(), below.end());
   queries.push_back(p);
+  const Vec3 among = 0.5 * (apex + target) + Vec3(0.0, 0.0, 0.01);  // inside the bundle
+  for (int k = 0; k < 50; ++k) queries.push_back(among + 0.01 * Vec3(k % 3 - 1.0, k % 5 - 2.0, k % 7 - 3.0));
   compare_with_brute_force(points, tris, queries);
+  // A query among the spikes runs past the tree search's budget (512 exact
+  // tests) into the fallback: counted, so that this test keeps building it.
+  const ClosestPointIndex index(points, tris);
+  const std::uint64_t before = msdm::detail::closest_point_tests();
+  const SurfacePoint at = index.closest(among);
+  CHECK(msdm::detail::closest_point_tests() - before > 512);
+  CHECK(at.face == brute_force(points, tris, among).face);
 }
