@@ -959,32 +959,30 @@ ClosestPointIndex::Impl::Impl(const std::vector<Vec3>& pts, const std::vector<st
   // a broken exporter; a mesh quantized to a few bits, whose collapsed faces
   // pile up between a few lattice positions) do not make every query near
   // them test them all. Only flat triangles are hashed: a sound mesh has few.
-  std::vector<char> is_flat(nf);
+  // Every face as a member, a flat one marked by its face index's
+  // complement; then the copies dropped in place, in face order.
+  std::vector<Member> members(static_cast<std::size_t>(nf));
 #pragma omp parallel for num_threads(n_threads) schedule(static)
   for (std::int64_t f = 0; f < nf; ++f) {
-    const Vec3 &a = points[triangles[f][0]], &b = points[triangles[f][1]], &c = points[triangles[f][2]];
-    const Vec3 ab = b - a, ac = c - a;
-    is_flat[f] = flat(ab, ac, ab.cross(ac).squaredNorm());
+    const std::array<int, 3>& t = triangles[std::size_t(f)];
+    const Vec3 ab = points[t[1]] - points[t[0]], ac = points[t[2]] - points[t[0]];
+    members[std::size_t(f)] = {t, flat(ab, ac, ab.cross(ac).squaredNorm()) ? ~int(f) : int(f)};
   }
-  std::vector<int> kept;  // faces
-  kept.reserve(std::size_t(nf));
   {
     std::unordered_set<Corners, CornersHash> seen;
-    for (std::int64_t f = 0; f < nf; ++f) {
-      if (is_flat[f]) {
+    std::size_t out = 0;
+    for (std::size_t f = 0; f < members.size(); ++f) {
+      Member m = members[f];
+      if (m.face < 0) {
+        m.face = ~m.face;
         // + 0: -0 as 0 (they compare equal, and give the same distances)
-        const Corners t{points[triangles[f][0]] + Vec3::Zero(), points[triangles[f][1]] + Vec3::Zero(),
-                        points[triangles[f][2]] + Vec3::Zero()};
+        const Corners t{points[m.v[0]] + Vec3::Zero(), points[m.v[1]] + Vec3::Zero(), points[m.v[2]] + Vec3::Zero()};
         if (t.a.allFinite() && t.b.allFinite() && t.c.allFinite() && !seen.insert(t).second) continue;
       }
-      kept.push_back(int(f));
+      members[out++] = m;
     }
+    members.resize(out);
   }
-  std::vector<char>().swap(is_flat);
-
-  std::vector<Member> members(kept.size());
-  for (std::size_t i = 0; i < kept.size(); ++i) members[i] = {triangles[std::size_t(kept[i])], kept[i]};
-  std::vector<int>().swap(kept);
   this->lo = lo;
   extent = (hi - lo).cwiseMax(Vec3::Constant(std::numeric_limits<double>::min()));
   tree = BoxTree(this->points, std::move(members), this->lo, extent, n_threads);
