@@ -294,10 +294,11 @@ Msdm2Score Msdm2Engine::score_after_collapse(Mesh::HalfedgeHandle h) {
   ranges.push_back({d_.adj_begin[v0_], d_.adj_end[v0_]});
   const BoundingBox box = d_.bbox;
 
+  const CollapsedRings after(mesh_, h);
   for (int v : affected_) {
     targets_.clear();
     betas_.clear();
-    collapsed_ring(mesh_, h, Mesh::VertexHandle(v), d_.points, targets_, betas_);
+    after.ring(Mesh::VertexHandle(v), d_.points, targets_, betas_);
     d_.adj_begin[v] = int(d_.adj_target.size());  // appended: the old ring stays intact for the restore
     d_.adj_target.insert(d_.adj_target.end(), targets_.begin(), targets_.end());
     d_.adj_beta.insert(d_.adj_beta.end(), betas_.begin(), betas_.end());

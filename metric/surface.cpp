@@ -122,98 +122,125 @@ void append_ring(const Mesh& mesh, Mesh::VertexHandle v, const std::vector<Vec3>
   });
 }
 
+CollapsedRings::CollapsedRings(const Mesh& mesh, Mesh::HalfedgeHandle h) : mesh_(mesh) {
+  // PolyConnectivity::collapse: the edge, then each loop of two halfedges it
+  // leaves (the faces on either side of h, when they were triangles).
+  const HalfedgeHandle h1 = next(h), o = mesh_.opposite_halfedge_handle(h), o1 = next(o);
+  collapse_edge(h);
+  if (next(next(h1)) == h1) collapse_loop(next(h1));
+  if (next(next(o1)) == o1) collapse_loop(o1);
+}
+
+template <class Key, class Value>
+Value CollapsedRings::find(const std::vector<std::pair<Key, Value>>& changes, Key k, Value otherwise) {
+  for (auto it = changes.rbegin(); it != changes.rend(); ++it)
+    if (it->first == k) return it->second;
+  return otherwise;
+}
+
+Mesh::HalfedgeHandle CollapsedRings::next(HalfedgeHandle x) const {
+  return find(next_, x, mesh_.next_halfedge_handle(x));
+}
+Mesh::HalfedgeHandle CollapsedRings::prev(HalfedgeHandle x) const {
+  return find(prev_, x, mesh_.prev_halfedge_handle(x));
+}
+Mesh::FaceHandle CollapsedRings::face(HalfedgeHandle x) const { return find(face_, x, mesh_.face_handle(x)); }
+Mesh::HalfedgeHandle CollapsedRings::halfedge(VertexHandle v) const {
+  return find(vertex_, v, mesh_.halfedge_handle(v));
+}
+Mesh::HalfedgeHandle CollapsedRings::halfedge(FaceHandle f) const {
+  return find(face_start_, f, mesh_.halfedge_handle(f));
+}
+Mesh::VertexHandle CollapsedRings::to(HalfedgeHandle x) const {
+  const VertexHandle v = mesh_.to_vertex_handle(x);
+  return v == removed_ ? kept_ : v;
+}
+void CollapsedRings::set_next(HalfedgeHandle x, HalfedgeHandle y) {  // as ArrayKernel: also y's prev
+  next_.emplace_back(x, y);
+  prev_.emplace_back(y, x);
+}
+
+// PolyConnectivity::adjust_outgoing_halfedge: from v's halfedge, clockwise,
+// the first outgoing halfedge without a face becomes v's halfedge.
+void CollapsedRings::adjust_outgoing(VertexHandle v) {
+  const HalfedgeHandle start = halfedge(v);
+  if (!start.is_valid()) return;
+  HalfedgeHandle x = start;
+  for (std::size_t step = 0; step < kMaxRing; ++step) {
+    if (!face(x).is_valid()) {
+      vertex_.emplace_back(v, x);
+      return;
+    }
+    x = next(mesh_.opposite_halfedge_handle(x));
+    if (x == start) return;
+  }
+}
+
+// PolyConnectivity::collapse_edge.
+void CollapsedRings::collapse_edge(HalfedgeHandle h) {
+  const HalfedgeHandle hn = next(h), hp = prev(h);
+  const HalfedgeHandle o = mesh_.opposite_halfedge_handle(h), on = next(o), op = prev(o);
+  const FaceHandle fh = face(h), fo = face(o);
+  const VertexHandle vh = to(h), vo = to(o);
+  removed_ = vo;  // every halfedge into vo now ends at vh
+  kept_ = vh;
+  set_next(hp, hn);
+  set_next(op, on);
+  if (fh.is_valid()) face_start_.emplace_back(fh, hn);
+  if (fo.is_valid()) face_start_.emplace_back(fo, on);
+  if (halfedge(vh) == o) vertex_.emplace_back(vh, hn);
+  adjust_outgoing(vh);
+  vertex_.emplace_back(vo, HalfedgeHandle());  // isolated
+}
+
+// PolyConnectivity::collapse_loop.
+void CollapsedRings::collapse_loop(HalfedgeHandle h0) {
+  const HalfedgeHandle h1 = next(h0);
+  const HalfedgeHandle o0 = mesh_.opposite_halfedge_handle(h0), o1 = mesh_.opposite_halfedge_handle(h1);
+  const VertexHandle v0 = to(h0), v1 = to(h1);
+  const FaceHandle fo = face(o0);
+  const HalfedgeHandle after = next(o0);
+  set_next(h1, after);
+  set_next(prev(o0), h1);
+  face_.emplace_back(h1, fo);
+  vertex_.emplace_back(v0, h1);
+  adjust_outgoing(v0);
+  vertex_.emplace_back(v1, o1);
+  adjust_outgoing(v1);
+  if (fo.is_valid() && halfedge(fo) == o0) face_start_.emplace_back(fo, h1);
+}
+
+void CollapsedRings::ring(VertexHandle p, const std::vector<Vec3>& points, std::vector<int>& targets,
+                          std::vector<double>& betas) const {
+  // face_normal() on the collapsed mesh: the corners in fv_range's order
+  // (from the face's halfedge, its to-vertex first).
+  auto normal = [&](FaceHandle f) {
+    HalfedgeHandle x = halfedge(f);
+    int t[3];
+    for (int k = 0; k < 3; ++k, x = next(x)) t[k] = to(x).idx();
+    return triangle_normal(points[t[0]], points[t[1]], points[t[2]]);
+  };
+  // for_each_ring_edge() on the collapsed mesh: OpenMesh's outgoing
+  // circulator (clockwise: the next halfedge of the opposite one) from p's
+  // halfedge.
+  const HalfedgeHandle start = halfedge(p);
+  if (!start.is_valid()) return;
+  const Vec3& pp = points[p.idx()];
+  HalfedgeHandle x = start;
+  for (std::size_t step = 0; step < kMaxRing; ++step) {
+    const HalfedgeHandle back = mesh_.opposite_halfedge_handle(x);
+    const int q = to(x).idx();
+    const FaceHandle f2 = face(x), f1 = face(back);  // faces of p -> q and of q -> p
+    targets.push_back(q);
+    betas.push_back(f1.is_valid() && f2.is_valid() ? edge_beta(normal(f1), normal(f2), points[q] - pp) : 0.0);
+    x = next(back);
+    if (x == start) return;
+  }
+}
+
 void collapsed_ring(const Mesh& mesh, Mesh::HalfedgeHandle h, Mesh::VertexHandle p, const std::vector<Vec3>& points,
                     std::vector<int>& targets, std::vector<double>& betas) {
-  const Mesh::HalfedgeHandle o = mesh.opposite_halfedge_handle(h);
-  const int v0 = mesh.from_vertex_handle(h).idx(), v1 = mesh.to_vertex_handle(h).idx(), c = p.idx();
-  const Mesh::FaceHandle fl = mesh.face_handle(h), fr = mesh.face_handle(o);
-  const int vl = fl.is_valid() ? mesh.to_vertex_handle(mesh.next_halfedge_handle(h)).idx() : -1;
-  const int vr = fr.is_valid() ? mesh.to_vertex_handle(mesh.next_halfedge_handle(o)).idx() : -1;
-  // The faces around p after the collapse, in their own vertex order (a
-  // face's first vertex does not change), v0 read as v1.
-  struct Tri {
-    int t[3];
-  };
-  static thread_local std::vector<Tri> tris;
-  tris.clear();
-  auto gather = [&](int around) {
-    for (auto f : mesh.vf_range(Mesh::VertexHandle(around))) {
-      if (f == fl || f == fr) continue;
-      Tri tr;
-      int k = 0;
-      for (auto v : mesh.fv_range(f)) tr.t[k++] = v.idx() == v0 ? v1 : v.idx();
-      tris.push_back(tr);
-    }
-  };
-  gather(c);
-  if (c == v1) gather(v0);
-  // The face holding the directed edge a -> b, and its third corner.
-  auto face_of = [&](int a, int b, int& third) -> const Tri* {
-    for (const Tri& tr : tris)
-      for (int i = 0; i < 3; ++i)
-        if (tr.t[i] == a && tr.t[(i + 1) % 3] == b) {
-          third = tr.t[(i + 2) % 3];
-          return &tr;
-        }
-    return nullptr;
-  };
-  // The target of p's boundary halfedge (no face on it), or -1.
-  auto boundary_target = [&]() {
-    int third = 0;
-    for (const Tri& tr : tris)
-      for (int i = 0; i < 3; ++i)
-        if (tr.t[i] == c && !face_of(c, tr.t[(i + 2) % 3], third)) return tr.t[(i + 2) % 3];
-    return -1;
-  };
-  int start;
-  if (c == v1 || c == vl || c == vr) {
-    start = boundary_target();
-    if (start < 0) start = c == v1 ? vr : v1;
-  } else {
-    start = mesh.to_vertex_handle(mesh.halfedge_handle(p)).idx();
-    if (start == v0) start = v1;
-  }
-  auto normal = [&](const Tri& tr) { return triangle_normal(points[tr.t[0]], points[tr.t[1]], points[tr.t[2]]); };
-  // The halfedges the collapse relinks: h, its opposite, and those of the
-  // two faces it removes. Elsewhere a boundary halfedge keeps its next.
-  auto relinked = [&](Mesh::HalfedgeHandle x) {
-    if (x == h || x == o) return true;
-    const Mesh::FaceHandle f = mesh.face_handle(x), g = mesh.face_handle(mesh.opposite_halfedge_handle(x));
-    return (f.is_valid() && (f == fl || f == fr)) || (g.is_valid() && (g == fl || g == fr));
-  };
-  // After the boundary halfedge q -> p: where its boundary loop goes on from
-  // p (OpenMesh's next halfedge, which the collapse leaves alone away from the
-  // edge), so that a vertex met by several fans of faces (several boundary
-  // gaps) is circled through all of them, as the mesh's circulator does; p's
-  // one boundary halfedge otherwise.
-  auto after_gap = [&](int q) {
-    for (const int qa : {q, q == v1 ? v0 : -1})
-      for (const int ca : {c, c == v1 ? v0 : -1}) {
-        if (qa < 0 || ca < 0) continue;
-        const Mesh::HalfedgeHandle in = mesh.find_halfedge(Mesh::VertexHandle(qa), Mesh::VertexHandle(ca));
-        if (!in.is_valid() || !mesh.is_boundary(in) || relinked(in)) continue;
-        const Mesh::HalfedgeHandle out = mesh.next_halfedge_handle(in);
-        if (relinked(out)) continue;
-        int r = mesh.to_vertex_handle(out).idx();
-        if (r == v0) r = v1;
-        int third = 0;
-        if (r != c && !face_of(c, r, third)) return r;  // still a boundary halfedge of p
-      }
-    return boundary_target();
-  };
-  // OpenMesh's outgoing circulator turns clockwise: from p -> q to the next
-  // halfedge of q -> p's face; past a boundary, the boundary loop's next.
-  int q = start;
-  for (std::size_t step = 0; step <= 2 * tris.size() + 1; ++step) {
-    int next = -1, third = 0;
-    const Tri* f1 = face_of(q, c, next);   // face of q -> p
-    const Tri* f2 = face_of(c, q, third);  // face of p -> q
-    targets.push_back(q);
-    betas.push_back(f1 && f2 ? edge_beta(normal(*f1), normal(*f2), points[q] - points[c]) : 0.0);
-    if (!f1) next = after_gap(q);
-    if (next < 0 || next == start) return;
-    q = next;
-  }
+  CollapsedRings(mesh, h).ring(p, points, targets, betas);
 }
 
 std::string coordinate_range_problem(const BoundingBox& box) {

@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace msdm {
@@ -138,14 +139,56 @@ void append_ring(const Mesh& mesh, Mesh::VertexHandle v, const std::vector<Vec3>
                  std::vector<int>& targets, std::vector<double>& betas,
                  const std::vector<Vec3>* face_normals = nullptr);
 
-/// What append_ring() will give for vertex p once `mesh.collapse(h)` has run
+/// What append_ring() will give for a vertex once `mesh.collapse(h)` has run
 /// (h's from-vertex into its to-vertex), read from the mesh before it: the
-/// same targets and betas in the same order, which OpenMesh's collapse sets
-/// (its to-vertex and the two opposite corners start at their boundary
-/// halfedge, else at the to-vertex's halfedge to the right corner and the
-/// corners' halfedges to the to-vertex; the others keep theirs), and which
-/// the window walks follow (SPEC's tie rules go by that order). Requires
-/// mesh.is_collapse_ok(h).
+/// same targets and betas in the same order, which the window walks follow
+/// (SPEC's tie rules go by that order). The collapse's changes to the
+/// connectivity (halfedge links, the faces of halfedges and the first
+/// halfedges of vertices and faces) are made on a local record, step by step
+/// as OpenMesh's PolyConnectivity::collapse makes them (collapse_edge, then
+/// collapse_loop for each two-halfedge loop, with adjust_outgoing_halfedge
+/// where it calls it); the ring is then circulated as OpenMesh's outgoing
+/// circulator goes over that state. So a vertex met by several fans of faces
+/// (several boundary gaps, which the Stanford scans have) gets its fans in
+/// the order the collapsed mesh links them, the to-vertex and the two corners
+/// included. Requires mesh.is_collapse_ok(h); the mesh must not change while
+/// this is used.
+class CollapsedRings {
+ public:
+  CollapsedRings(const Mesh& mesh, Mesh::HalfedgeHandle h);
+  /// Appends p's ring after the collapse (nothing for the removed vertex).
+  void ring(Mesh::VertexHandle p, const std::vector<Vec3>& points, std::vector<int>& targets,
+            std::vector<double>& betas) const;
+
+ private:
+  using HalfedgeHandle = Mesh::HalfedgeHandle;
+  using VertexHandle = Mesh::VertexHandle;
+  using FaceHandle = Mesh::FaceHandle;
+  static constexpr std::size_t kMaxRing = 1u << 20;  // a bound on a circulation (a broken mesh's loop)
+
+  template <class Key, class Value>
+  static Value find(const std::vector<std::pair<Key, Value>>& changes, Key k, Value otherwise);
+  HalfedgeHandle next(HalfedgeHandle x) const;
+  HalfedgeHandle prev(HalfedgeHandle x) const;
+  FaceHandle face(HalfedgeHandle x) const;
+  HalfedgeHandle halfedge(VertexHandle v) const;
+  HalfedgeHandle halfedge(FaceHandle f) const;
+  VertexHandle to(HalfedgeHandle x) const;
+  void set_next(HalfedgeHandle x, HalfedgeHandle y);
+  void adjust_outgoing(VertexHandle v);
+  void collapse_edge(HalfedgeHandle h);
+  void collapse_loop(HalfedgeHandle h0);
+
+  const Mesh& mesh_;
+  VertexHandle removed_, kept_;  // the from-vertex, read as the to-vertex
+  // The changes, newest last (a lookup takes the newest).
+  std::vector<std::pair<HalfedgeHandle, HalfedgeHandle>> next_, prev_;
+  std::vector<std::pair<HalfedgeHandle, FaceHandle>> face_;
+  std::vector<std::pair<VertexHandle, HalfedgeHandle>> vertex_;
+  std::vector<std::pair<FaceHandle, HalfedgeHandle>> face_start_;
+};
+
+/// CollapsedRings(mesh, h).ring(p, ...).
 void collapsed_ring(const Mesh& mesh, Mesh::HalfedgeHandle h, Mesh::VertexHandle p, const std::vector<Vec3>& points,
                     std::vector<int>& targets, std::vector<double>& betas);
 

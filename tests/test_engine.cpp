@@ -258,23 +258,18 @@ Mesh pinched_plane() {
 /// Random legal collapses of `mesh`, each first predicted by collapsed_ring()
 /// for its to-vertex and every neighbour of its from-vertex, then made, and
 /// the prediction compared with append_ring() on the collapsed mesh: the same
-/// targets in the same order and the same betas, bit for bit. With
-/// `corners_exact` off, the to-vertex and the two corners opposite the edge
-/// (whose outgoing halfedge and boundary links the collapse resets) may
-/// differ where they are met by several fans of faces: counted, and only
-/// reported. Returns the collapses made.
-int check_collapsed_rings(Mesh mesh, int collapses, unsigned seed, bool corners_exact = true) {
+/// targets in the same order and the same betas, bit for bit. Returns the
+/// collapses made; `multi_fan` counts the predicted rings of vertices met by
+/// several fans of faces (more than one outgoing halfedge without a face).
+int check_collapsed_rings(Mesh mesh, int collapses, unsigned seed, int* multi_fan = nullptr) {
   std::vector<Vec3> points;
   for (auto v : mesh.vertices()) points.push_back(Vec3(mesh.point(v)[0], mesh.point(v)[1], mesh.point(v)[2]));
   std::mt19937 rng(seed);
-  int made = 0, mismatched = 0, at_corners = 0, rings = 0;
+  int made = 0, mismatched = 0, fans = 0;
   for (int c = 0; c < collapses; ++c) {
     const Mesh::HalfedgeHandle h = random_collapse(mesh, rng);
     if (!h.is_valid()) break;
     const Mesh::VertexHandle v0 = mesh.from_vertex_handle(h), v1 = mesh.to_vertex_handle(h);
-    const Mesh::HalfedgeHandle o = mesh.opposite_halfedge_handle(h);
-    const int vl = mesh.face_handle(h).is_valid() ? mesh.to_vertex_handle(mesh.next_halfedge_handle(h)).idx() : -1;
-    const int vr = mesh.face_handle(o).is_valid() ? mesh.to_vertex_handle(mesh.next_halfedge_handle(o)).idx() : -1;
     std::vector<Mesh::VertexHandle> affected{v1};
     for (auto q : mesh.vv_range(v0))
       if (q != v1) affected.push_back(q);
@@ -287,15 +282,14 @@ int check_collapsed_rings(Mesh mesh, int collapses, unsigned seed, bool corners_
       std::vector<int> t;
       std::vector<double> b;
       append_ring(mesh, affected[i], points, t, b);
-      ++rings;
-      if (t == targets[i] && b == betas[i]) continue;
-      const int a = affected[i].idx();
-      if (!corners_exact && (a == v1.idx() || a == vl || a == vr)) ++at_corners;
-      else ++mismatched;
+      int gaps = 0;
+      for (auto x : mesh.voh_range(affected[i])) gaps += mesh.is_boundary(x);
+      fans += gaps > 1;
+      if (!(t == targets[i] && b == betas[i])) ++mismatched;
     }
   }
   CHECK(mismatched == 0);
-  if (!corners_exact) MESSAGE(at_corners << " of " << rings << " rings differ, all at a to-vertex or a corner");
+  if (multi_fan) *multi_fan = fans;
   return made;
 }
 
@@ -311,9 +305,12 @@ TEST_CASE("engine: a what-if's rings are the rings OpenMesh's collapse leaves, i
     CHECK(check_collapsed_rings(load_mesh(test::shared_data("mepp2/cow.off")), 2000, 9) == 2000);
   // Vertices where two fans of faces meet (two boundary gaps; OpenMesh keeps
   // them, and raw scans such as the Stanford dragon have them): the ring goes
-  // on past each gap the way the mesh's boundary links go. Not yet at the
-  // to-vertex and the two corners, whose links the collapse resets (reported).
-  CHECK(check_collapsed_rings(pinched_plane(), 300, 11, false) >= 100);
+  // on past each gap the way the collapsed mesh's links go, at the to-vertex
+  // and the corners too, whose first halfedge and links the collapse resets.
+  int multi_fan = 0;
+  CHECK(check_collapsed_rings(pinched_plane(), 300, 11, &multi_fan) >= 100);
+  MESSAGE(multi_fan << " of the rings checked were of vertices met by several fans");
+  CHECK(multi_fan > 50);
 }
 
 TEST_CASE("engine: a fresh engine equals the one-shot evaluation") {
