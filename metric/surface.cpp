@@ -132,32 +132,38 @@ CollapsedRings::CollapsedRings(const Mesh& mesh, Mesh::HalfedgeHandle h) : mesh_
 }
 
 template <class Key, class Value>
-Value CollapsedRings::find(const std::vector<std::pair<Key, Value>>& changes, Key k, Value otherwise) {
-  for (auto it = changes.rbegin(); it != changes.rend(); ++it)
-    if (it->first == k) return it->second;
+void CollapsedRings::Changes<Key, Value>::add(Key k, Value v) {
+  if (n == items.size()) throw Error("collapsed rings: more changes than a collapse makes");
+  items[n++] = {k, v};
+}
+
+template <class Key, class Value>
+Value CollapsedRings::Changes<Key, Value>::find(Key k, Value otherwise) const {
+  for (std::size_t i = n; i-- > 0;)
+    if (items[i].first == k) return items[i].second;
   return otherwise;
 }
 
 Mesh::HalfedgeHandle CollapsedRings::next(HalfedgeHandle x) const {
-  return find(next_, x, mesh_.next_halfedge_handle(x));
+  return next_.find(x, mesh_.next_halfedge_handle(x));
 }
 Mesh::HalfedgeHandle CollapsedRings::prev(HalfedgeHandle x) const {
-  return find(prev_, x, mesh_.prev_halfedge_handle(x));
+  return prev_.find(x, mesh_.prev_halfedge_handle(x));
 }
-Mesh::FaceHandle CollapsedRings::face(HalfedgeHandle x) const { return find(face_, x, mesh_.face_handle(x)); }
+Mesh::FaceHandle CollapsedRings::face(HalfedgeHandle x) const { return face_.find(x, mesh_.face_handle(x)); }
 Mesh::HalfedgeHandle CollapsedRings::halfedge(VertexHandle v) const {
-  return find(vertex_, v, mesh_.halfedge_handle(v));
+  return vertex_.find(v, mesh_.halfedge_handle(v));
 }
 Mesh::HalfedgeHandle CollapsedRings::halfedge(FaceHandle f) const {
-  return find(face_start_, f, mesh_.halfedge_handle(f));
+  return face_start_.find(f, mesh_.halfedge_handle(f));
 }
 Mesh::VertexHandle CollapsedRings::to(HalfedgeHandle x) const {
   const VertexHandle v = mesh_.to_vertex_handle(x);
   return v == removed_ ? kept_ : v;
 }
 void CollapsedRings::set_next(HalfedgeHandle x, HalfedgeHandle y) {  // as ArrayKernel: also y's prev
-  next_.emplace_back(x, y);
-  prev_.emplace_back(y, x);
+  next_.add(x, y);
+  prev_.add(y, x);
 }
 
 // PolyConnectivity::adjust_outgoing_halfedge: from v's halfedge, clockwise,
@@ -168,7 +174,7 @@ void CollapsedRings::adjust_outgoing(VertexHandle v) {
   HalfedgeHandle x = start;
   for (std::size_t step = 0; step < kMaxRing; ++step) {
     if (!face(x).is_valid()) {
-      vertex_.emplace_back(v, x);
+      vertex_.add(v, x);
       return;
     }
     x = next(mesh_.opposite_halfedge_handle(x));
@@ -186,11 +192,11 @@ void CollapsedRings::collapse_edge(HalfedgeHandle h) {
   kept_ = vh;
   set_next(hp, hn);
   set_next(op, on);
-  if (fh.is_valid()) face_start_.emplace_back(fh, hn);
-  if (fo.is_valid()) face_start_.emplace_back(fo, on);
-  if (halfedge(vh) == o) vertex_.emplace_back(vh, hn);
+  if (fh.is_valid()) face_start_.add(fh, hn);
+  if (fo.is_valid()) face_start_.add(fo, on);
+  if (halfedge(vh) == o) vertex_.add(vh, hn);
   adjust_outgoing(vh);
-  vertex_.emplace_back(vo, HalfedgeHandle());  // isolated
+  vertex_.add(vo, HalfedgeHandle());  // isolated
 }
 
 // PolyConnectivity::collapse_loop.
@@ -202,12 +208,12 @@ void CollapsedRings::collapse_loop(HalfedgeHandle h0) {
   const HalfedgeHandle after = next(o0);
   set_next(h1, after);
   set_next(prev(o0), h1);
-  face_.emplace_back(h1, fo);
-  vertex_.emplace_back(v0, h1);
+  face_.add(h1, fo);
+  vertex_.add(v0, h1);
   adjust_outgoing(v0);
-  vertex_.emplace_back(v1, o1);
+  vertex_.add(v1, o1);
   adjust_outgoing(v1);
-  if (fo.is_valid() && halfedge(fo) == o0) face_start_.emplace_back(fo, h1);
+  if (fo.is_valid() && halfedge(fo) == o0) face_start_.add(fo, h1);
 }
 
 void CollapsedRings::ring(VertexHandle p, const std::vector<Vec3>& points, std::vector<int>& targets,

@@ -166,8 +166,15 @@ class CollapsedRings {
   using FaceHandle = Mesh::FaceHandle;
   static constexpr std::size_t kMaxRing = 1u << 20;  // a bound on a circulation (a broken mesh's loop)
 
+  /// Changes of one kind, newest last (a lookup takes the newest). A
+  /// collapse makes at most 12 of a kind: no allocation.
   template <class Key, class Value>
-  static Value find(const std::vector<std::pair<Key, Value>>& changes, Key k, Value otherwise);
+  struct Changes {
+    std::array<std::pair<Key, Value>, 16> items;
+    std::size_t n = 0;
+    void add(Key k, Value v);
+    Value find(Key k, Value otherwise) const;
+  };
   HalfedgeHandle next(HalfedgeHandle x) const;
   HalfedgeHandle prev(HalfedgeHandle x) const;
   FaceHandle face(HalfedgeHandle x) const;
@@ -181,11 +188,10 @@ class CollapsedRings {
 
   const Mesh& mesh_;
   VertexHandle removed_, kept_;  // the from-vertex, read as the to-vertex
-  // The changes, newest last (a lookup takes the newest).
-  std::vector<std::pair<HalfedgeHandle, HalfedgeHandle>> next_, prev_;
-  std::vector<std::pair<HalfedgeHandle, FaceHandle>> face_;
-  std::vector<std::pair<VertexHandle, HalfedgeHandle>> vertex_;
-  std::vector<std::pair<FaceHandle, HalfedgeHandle>> face_start_;
+  Changes<HalfedgeHandle, HalfedgeHandle> next_, prev_;
+  Changes<HalfedgeHandle, FaceHandle> face_;
+  Changes<VertexHandle, HalfedgeHandle> vertex_;
+  Changes<FaceHandle, HalfedgeHandle> face_start_;
 };
 
 /// CollapsedRings(mesh, h).ring(p, ...).
