@@ -333,8 +333,7 @@ class BoxTree {
       double d2[kWidth];
       box_distances(node, q, d2);
       // The children within reach, nearest first (insertion sort), pushed
-      // farthest first so that the nearest is searched next. NaN distances
-      // (a query that is not finite) compare false: skipped.
+      // farthest first so that the nearest is searched next.
       int order[kWidth];
       int m = 0;
       for (int c = 0; c < node.children; ++c) {

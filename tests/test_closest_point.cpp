@@ -168,6 +168,20 @@ TEST_CASE("ClosestPointIndex matches brute force beyond the range of floats") {
   compare_with_brute_force(s.points, s.triangles, queries);
 }
 
+TEST_CASE("a query that is not finite: no triangle for NaN, an infinite distance for infinity") {
+  const msdm::Surface s = surface_of(msdm::test::make_sphere(1.0, 2));
+  const ClosestPointIndex index(s);
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const SurfacePoint a = index.closest(Vec3(nan, 0.0, 0.0));
+  CHECK(a.face == -1);
+  CHECK(std::isnan(a.distance));
+  const SurfacePoint b = index.closest(Vec3(inf, 0.0, 0.0));
+  CHECK(b.distance == inf);
+  CHECK(b.face == brute_force(s.points, s.triangles, Vec3(inf, 0.0, 0.0)).face);
+  const SurfacePoint c = index.closest(Vec3(0.0, 0.5, 0.0));  // and the index still answers
+  CHECK(c.face == brute_force(s.points, s.triangles, Vec3(0.0, 0.5, 0.0)).face);
+}
+
 TEST_CASE("ClosestPointIndex matches brute force on huge and tiny triangles mixed") {
   std::vector<Vec3> points;
   Triangles tris;
