@@ -162,15 +162,18 @@ class Simplifier {
         waiting_.push({error, c.vertex, c.halfedge, c.version});
         continue;
       }
-      if (budget() > 0.0) {
-        // The candidate's cost may be stale (edits nearby since): the budget is
-        // checked on the current state, exactly.
-        // The budget less 1e-12 relative: the final score is re-measured on the
-        // rebuilt mesh, whose triangles may start at another corner (rounding).
-        if (engine_->score_after_collapse(h).value > budget() * (1.0 - 1e-12)) {
-          ++res.refused_by_budget;
-          continue;  // re-queued when a neighbour changes
-        }
+      // With a budget the collapse is tried in the engine first: the
+      // candidate's cost may be stale (edits nearby since), so the budget is
+      // checked on the current state, exactly, and a collapse within it keeps
+      // the state the trial computed (keep_collapse) instead of computing it
+      // again. The budget less 1e-12 relative: the final score is re-measured
+      // on the rebuilt mesh, whose triangles may start at another corner
+      // (rounding).
+      const bool tried = budget() > 0.0;
+      if (tried && engine_->try_collapse(h).value > budget() * (1.0 - 1e-12)) {
+        engine_->undo_collapse();
+        ++res.refused_by_budget;
+        continue;  // re-queued when a neighbour changes
       }
       const int v0 = mesh_.from_vertex_handle(h).idx();
       const int v1 = mesh_.to_vertex_handle(h).idx();
@@ -178,10 +181,16 @@ class Simplifier {
       ring.clear();
       for (auto q : mesh_.vv_range(Mesh::VertexHandle(v0))) ring.push_back(q.idx());
       res.max_quadric_error = std::max(res.max_quadric_error, error);
+      auto make = [&] {
+        if (tried)
+          engine_->keep_collapse();
+        else
+          engine_->collapse(h);
+      };
       if (twin_) {
-        side_by_side([&] { engine_->collapse(h); }, [&] { twin_->collapse(h); });  // both engines make it
+        side_by_side(make, [&] { twin_->collapse(h); });  // both engines make it
       } else if (engine_) {
-        engine_->collapse(h);
+        make();
       } else {
         mesh_.collapse(h);
       }

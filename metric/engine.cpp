@@ -155,8 +155,13 @@ void Msdm2Engine::compact_rings() {
   d_.adj_beta = std::move(betas);
 }
 
+void Msdm2Engine::refuse_during_trials(const char* what) const {
+  if (trial_open_) throw Error(std::string("engine: ") + what + " while a trial move is open");
+  if (collapse_open_) throw Error(std::string("engine: ") + what + " while a trial collapse is open");
+}
+
 void Msdm2Engine::moved(const std::vector<int>& vertices) {
-  if (trial_open_) throw Error("engine: moved() while a trial move is open");
+  refuse_during_trials("moved()");
   apply_moved(vertices);
 }
 
@@ -168,6 +173,7 @@ void Msdm2Engine::begin_trials() {
 
 void Msdm2Engine::try_moved(const std::vector<int>& vertices) {
   if (trial_open_) throw Error("engine: a trial move is already open");
+  refuse_during_trials("try_moved()");
   trial_points_.clear();
   for (int v : vertices) trial_points_.push_back({v, d_.points[v]});
   trial_box_ = d_.bbox;
@@ -235,7 +241,7 @@ void Msdm2Engine::apply_moved(const std::vector<int>& vertices) {
 }
 
 void Msdm2Engine::before_collapse(Mesh::HalfedgeHandle h) {
-  if (trial_open_) throw Error("engine: a collapse while a trial move is open");
+  refuse_during_trials("a collapse");
   if (v0_ >= 0 && v0_ == mesh_.from_vertex_handle(h).idx() && v1_ == mesh_.to_vertex_handle(h).idx())
     return;  // already announced (two modules of one Decimater)
   if (!mesh_.is_collapse_ok(h)) throw Error("engine: the collapse of halfedge " + std::to_string(h.idx()) +
@@ -253,6 +259,7 @@ void Msdm2Engine::before_collapse(Mesh::HalfedgeHandle h) {
 }
 
 void Msdm2Engine::after_collapse() {
+  refuse_during_trials("after_collapse()");
   if (v0_ < 0) return;  // already applied (two modules of one Decimater), or nothing announced
   SurfaceEdit edit;
   for (int v : affected_) refresh_ring(v);
@@ -284,15 +291,21 @@ void Msdm2Engine::collapse(Mesh::HalfedgeHandle h) {
 }
 
 Msdm2Score Msdm2Engine::score_after_collapse(Mesh::HalfedgeHandle h) {
+  const Msdm2Score out = try_collapse(h);
+  undo_collapse();
+  return out;
+}
+
+Msdm2Score Msdm2Engine::try_collapse(Mesh::HalfedgeHandle h) {
   before_collapse(h);
   const Mesh::FaceHandle fl = mesh_.face_handle(h), fr = mesh_.face_handle(mesh_.opposite_halfedge_handle(h));
   // Save what the simulated collapse overwrites in D.
-  const std::size_t pool = d_.adj_target.size();
+  trial_pool_ = d_.adj_target.size();
   std::vector<std::pair<int, int>>& ranges = saved_ranges_;
   ranges.clear();
   for (int v : affected_) ranges.push_back({d_.adj_begin[v], d_.adj_end[v]});
   ranges.push_back({d_.adj_begin[v0_], d_.adj_end[v0_]});
-  const BoundingBox box = d_.bbox;
+  trial_collapse_box_ = d_.bbox;
 
   const CollapsedRings after(mesh_, h);
   for (int v : affected_) {
@@ -324,26 +337,46 @@ Msdm2Score Msdm2Engine::score_after_collapse(Mesh::HalfedgeHandle h) {
   edit.removed.push_back(v0_);
   begin_trials();
   update(edit);
-  const Msdm2Score out = score();
+  trial_collapse_ = h;
+  collapse_open_ = true;
+  return score();
+}
 
+void Msdm2Engine::undo_collapse() {
+  if (!collapse_open_) throw Error("engine: no trial collapse to undo");
+  const std::vector<std::pair<int, int>>& ranges = saved_ranges_;
   for (std::size_t i = 0; i < affected_.size(); ++i) {
     d_.adj_begin[affected_[i]] = ranges[i].first;
     d_.adj_end[affected_[i]] = ranges[i].second;
   }
   d_.adj_begin[v0_] = ranges.back().first;
   d_.adj_end[v0_] = ranges.back().second;
-  d_.adj_target.resize(pool);
-  d_.adj_beta.resize(pool);
-  d_.bbox = box;
+  d_.adj_target.resize(trial_pool_);
+  d_.adj_beta.resize(trial_pool_);
+  d_.bbox = trial_collapse_box_;
   for (std::size_t i = 0; i < faces_.size(); ++i) {
-    d_.triangles[faces_[i]] = old_triangles[i];
+    d_.triangles[faces_[i]] = saved_triangles_[i];
     alive_[faces_[i]] = 1;
   }
   if (tracker_) tracker_->rollback();
   if (backward_) backward_->rollback();
   if (msdm_) msdm_->rollback();
   v0_ = v1_ = -1;
-  return out;
+  collapse_open_ = false;
+}
+
+void Msdm2Engine::keep_collapse() {
+  if (!collapse_open_) throw Error("engine: no trial collapse to keep");
+  // D already holds the collapsed state: the rings CollapsedRings predicted
+  // (OpenMesh's, bit for bit), v0 without a ring, the faces' corners as the
+  // collapse leaves them, the box without v0. The mesh catches up.
+  mesh_.collapse(trial_collapse_);
+  if (tracker_) tracker_->keep();
+  if (backward_) backward_->keep();
+  if (msdm_) msdm_->keep();
+  v0_ = v1_ = -1;
+  collapse_open_ = false;
+  compact_rings();
 }
 
 }  // namespace msdm

@@ -114,6 +114,16 @@ class Msdm2Engine {
   /// The score collapse(h) would give, at incremental cost; nothing changes.
   Msdm2Score score_after_collapse(Mesh::HalfedgeHandle h);
 
+  /// score_after_collapse(h) as a trial, to be ended by keep_collapse(),
+  /// which makes the collapse in the working mesh and keeps the state the
+  /// what-if computed (the state collapse(h) gives, bit for bit, without
+  /// computing it a second time), or by undo_collapse() (the state before,
+  /// as score_after_collapse leaves it). Nothing else may change the engine
+  /// or the working mesh in between.
+  Msdm2Score try_collapse(Mesh::HalfedgeHandle h);
+  void keep_collapse();
+  void undo_collapse();
+
  private:
   void replace_ring(int v, const std::vector<int>& targets, const std::vector<double>& betas);
   /// v's ring and betas read again from the working mesh.
@@ -146,6 +156,14 @@ class Msdm2Engine {
   std::vector<std::pair<int, Vec3>> trial_points_;
   BoundingBox trial_box_;
   bool trial_open_ = false;
+  // try_collapse(): the halfedge, the pool's size and the box before, and
+  // whether that trial is open.
+  Mesh::HalfedgeHandle trial_collapse_;
+  std::size_t trial_pool_ = 0;
+  BoundingBox trial_collapse_box_;
+  bool collapse_open_ = false;
+  /// Throws when a trial (a move or a collapse) is open: `what` may not run.
+  void refuse_during_trials(const char* what) const;
   std::size_t compacted_size_ = 0;  // live halfedges at the last compaction check
   int threads_ = 1;                 // MSDM2: the options' threads (resolved)
 };

@@ -143,7 +143,10 @@ EngineState state_of(const Msdm2Engine& e) {
 /// 1,000+ random edits (collapses and moves, mixed), compared with a
 /// from-scratch evaluation after every batch; every 10th collapse is first
 /// asked as a what-if, which must predict the committed score and leave the
-/// state as it was. Of the moves, a third are made as trials and kept
+/// state as it was; three in 10 are made as trials kept (try_collapse,
+/// keep_collapse: the trial's score is the committed one, bit for bit), two
+/// in 10 as trials undone first (undo_collapse, the state as it was, bit for
+/// bit), then made. Of the moves, a third are made as trials and kept
 /// (try_moved, keep_moved) and a third as trials undone (undo_moved after
 /// the vertices are put back), which must leave the state as it was, bit
 /// for bit. Returns the windows an edit walked, on average.
@@ -162,13 +165,29 @@ double random_edits(const Mesh& reference, Mesh working, int edits, int batch, d
   };
   check("initial state");
   std::mt19937 rng(seed), trial_rng(seed + 1);
-  int collapses = 0, moves = 0, what_ifs = 0, kept = 0, undone = 0;
+  int collapses = 0, moves = 0, what_ifs = 0, kept = 0, undone = 0, kept_collapses = 0, undone_collapses = 0;
   double walked = 0.0;
   for (int e = 1; e <= edits; ++e) {
     if (rng() % 3 != 0) {
       const Mesh::HalfedgeHandle h = random_collapse(working, rng);
       if (!h.is_valid()) continue;
-      if (collapses % 10 == 0) {
+      const int slot = collapses % 10;
+      if (slot >= 1 && slot <= 3) {
+        const Msdm2Score tried = engine.try_collapse(h);
+        engine.keep_collapse();
+        walked += double(engine.walked());
+        CHECK(tried.value == engine.value());
+        CHECK(tried.pooled_sum == engine.score().pooled_sum);
+        ++kept_collapses;
+      } else if (slot >= 4 && slot <= 5) {
+        const EngineState before = state_of(engine);
+        engine.try_collapse(h);
+        engine.undo_collapse();
+        CHECK(state_of(engine) == before);
+        engine.collapse(h);
+        walked += double(engine.walked());
+        ++undone_collapses;
+      } else if (slot == 0) {
         const Msdm2Score before = engine.score();
         const Msdm2Score predicted = engine.score_after_collapse(h);
         const Msdm2Score after_trial = engine.score();
@@ -210,10 +229,13 @@ double random_edits(const Mesh& reference, Mesh working, int edits, int batch, d
     if (e % batch == 0) check("after a batch of edits");
   }
   check("final state");
-  MESSAGE("edits: " << collapses << " collapses (" << what_ifs << " what-ifs), " << moves << " moves (" << kept
+  MESSAGE("edits: " << collapses << " collapses (" << what_ifs << " what-ifs, " << kept_collapses
+                    << " trials kept, " << undone_collapses << " undone), " << moves << " moves (" << kept
                     << " trials kept, " << undone << " undone)");
   CHECK(kept > 0);
   CHECK(undone > 0);
+  CHECK(kept_collapses > 0);
+  CHECK(undone_collapses > 0);
   CHECK(collapses + moves >= edits * 9 / 10);
   return walked / std::max(1, collapses + moves);
 }
@@ -397,6 +419,49 @@ TEST_CASE("engine: a trial move undone equals the move made back, bit for bit; m
     ea->collapse(g);
     eb->collapse(g);
     CHECK(state_of(*ea) == state_of(*eb));
+  }
+}
+
+TEST_CASE("engine: a trial collapse kept equals the collapse made, bit for bit; undone, the state before; misuse is refused") {
+  const Mesh reference = test::make_sphere(1.0, 3);
+  for (int kind = 0; kind < 3; ++kind) {
+    INFO("engine " << kind << " (forward, symmetric, MSDM)");
+    Mesh a = test::add_noise(reference, 0.002, 3), b = a;
+    std::unique_ptr<Msdm2Engine> ea, eb;
+    if (kind == 2) {
+      ea = std::make_unique<Msdm2Engine>(reference, a, MsdmOptions{});
+      eb = std::make_unique<Msdm2Engine>(reference, b, MsdmOptions{});
+    } else {
+      const Msdm2Sides sides = kind == 0 ? Msdm2Sides::forward : Msdm2Sides::symmetric;
+      ea = std::make_unique<Msdm2Engine>(reference, a, Msdm2Options{}, sides);
+      eb = std::make_unique<Msdm2Engine>(reference, b, Msdm2Options{}, sides);
+    }
+    std::mt19937 rng(13);
+    for (int round = 0; round < 20; ++round) {
+      const Mesh::HalfedgeHandle h = random_collapse(a, rng);
+      REQUIRE(h.is_valid());
+      const EngineState before = state_of(*ea);
+      const Msdm2Score tried = ea->try_collapse(h);
+      CHECK_THROWS_AS(ea->try_collapse(h), Error);  // one at a time
+      CHECK_THROWS_AS(ea->score_after_collapse(h), Error);
+      CHECK_THROWS_AS(ea->collapse(h), Error);
+      CHECK_THROWS_AS(ea->moved({0}), Error);
+      CHECK_THROWS_AS(ea->try_moved({0}), Error);
+      CHECK_THROWS_AS(ea->after_collapse(), Error);
+      if (round % 2 == 0) {
+        ea->undo_collapse();
+        CHECK(state_of(*ea) == before);
+        ea->collapse(h);
+      } else {
+        ea->keep_collapse();
+        CHECK(tried.value == ea->value());
+      }
+      eb->collapse(h);
+      CHECK(state_of(*ea) == state_of(*eb));
+      CHECK(a.n_vertices() == b.n_vertices());
+      CHECK_THROWS_AS(ea->keep_collapse(), Error);  // none open
+      CHECK_THROWS_AS(ea->undo_collapse(), Error);
+    }
   }
 }
 
