@@ -361,20 +361,23 @@ TEST_CASE("engine: zero self-distance; a moved vertex makes it positive, moving 
   CHECK(engine.value() == zero);
 }
 
+namespace {
+
+/// An engine of kind 0 (MSDM2 forward), 1 (symmetric) or 2 (MSDM) over `working`.
+std::unique_ptr<Msdm2Engine> engine_of_kind(int kind, const Mesh& reference, Mesh& working) {
+  if (kind == 2) return std::make_unique<Msdm2Engine>(reference, working, MsdmOptions{});
+  const Msdm2Sides sides = kind == 0 ? Msdm2Sides::forward : Msdm2Sides::symmetric;
+  return std::make_unique<Msdm2Engine>(reference, working, Msdm2Options{}, sides);
+}
+
+}  // namespace
+
 TEST_CASE("engine: a trial move undone equals the move made back, bit for bit; misuse is refused") {
   const Mesh reference = test::make_sphere(1.0, 3);
   for (int kind = 0; kind < 3; ++kind) {
     INFO("engine " << kind << " (forward, symmetric, MSDM)");
     Mesh a = reference, b = reference;
-    std::unique_ptr<Msdm2Engine> ea, eb;
-    if (kind == 2) {
-      ea = std::make_unique<Msdm2Engine>(reference, a, MsdmOptions{});
-      eb = std::make_unique<Msdm2Engine>(reference, b, MsdmOptions{});
-    } else {
-      const Msdm2Sides sides = kind == 0 ? Msdm2Sides::forward : Msdm2Sides::symmetric;
-      ea = std::make_unique<Msdm2Engine>(reference, a, Msdm2Options{}, sides);
-      eb = std::make_unique<Msdm2Engine>(reference, b, Msdm2Options{}, sides);
-    }
+    const std::unique_ptr<Msdm2Engine> ea = engine_of_kind(kind, reference, a), eb = engine_of_kind(kind, reference, b);
     // Both meshes lose the same vertex first, so the states are not trivial.
     std::mt19937 rng(7);
     const Mesh::HalfedgeHandle h = random_collapse(a, rng);
@@ -427,15 +430,7 @@ TEST_CASE("engine: a trial collapse kept equals the collapse made, bit for bit; 
   for (int kind = 0; kind < 3; ++kind) {
     INFO("engine " << kind << " (forward, symmetric, MSDM)");
     Mesh a = test::add_noise(reference, 0.002, 3), b = a;
-    std::unique_ptr<Msdm2Engine> ea, eb;
-    if (kind == 2) {
-      ea = std::make_unique<Msdm2Engine>(reference, a, MsdmOptions{});
-      eb = std::make_unique<Msdm2Engine>(reference, b, MsdmOptions{});
-    } else {
-      const Msdm2Sides sides = kind == 0 ? Msdm2Sides::forward : Msdm2Sides::symmetric;
-      ea = std::make_unique<Msdm2Engine>(reference, a, Msdm2Options{}, sides);
-      eb = std::make_unique<Msdm2Engine>(reference, b, Msdm2Options{}, sides);
-    }
+    const std::unique_ptr<Msdm2Engine> ea = engine_of_kind(kind, reference, a), eb = engine_of_kind(kind, reference, b);
     std::mt19937 rng(13);
     for (int round = 0; round < 20; ++round) {
       const Mesh::HalfedgeHandle h = random_collapse(a, rng);
