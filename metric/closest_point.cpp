@@ -173,12 +173,12 @@ struct Member {
 // detail::pick_tie_winner, shared with DynamicClosestPoint.
 using Candidate = detail::ClosestCandidate;
 
-// How far a triangle (extra = its own bounding radius, or 0 for a box that
-// holds it) may be bounded away and still matter: best + tol(best), with
-// margins for the rounding of centres, radii, distances and bounds: relative
-// to the radius, and absolute (slack) for coordinates far from the origin.
-inline double search_reach(double best, double extra, double absolute_tolerance, double slack) {
-  return (best + tie_tolerance(best, absolute_tolerance) + extra) * (1.0 + 1e-9) + slack;
+// How far a bound (of a box, a sphere or a cone that holds a triangle) may
+// be from the query and still matter: best + tol(best), with margins for the
+// rounding of distances and bounds: relative, and absolute (slack) for
+// coordinates far from the origin.
+inline double search_reach(double best, double absolute_tolerance, double slack) {
+  return (best + tie_tolerance(best, absolute_tolerance)) * (1.0 + 1e-9) + slack;
 }
 
 // The exact test of one triangle: lowers best, and keeps the triangle as a
@@ -303,7 +303,7 @@ class BoxTree {
     if (members_.empty()) return true;
     double reach = std::numeric_limits<double>::infinity(), reach2 = reach;
     auto lowered = [&] {
-      reach = search_reach(best, 0.0, absolute_tolerance, slack);
+      reach = search_reach(best, absolute_tolerance, slack);
       reach2 = reach * reach;
     };
     if (best < std::numeric_limits<double>::infinity()) lowered();
@@ -689,7 +689,7 @@ struct VolumeTree {
     if (nodes.empty()) return 0;
     auto reach = [&] {
       if (!(best < std::numeric_limits<double>::infinity())) return std::numeric_limits<double>::infinity();
-      return search_reach(best, 0.0, absolute_tolerance, slack);
+      return search_reach(best, absolute_tolerance, slack);
     };
     struct Entry {
       int node;
@@ -868,7 +868,7 @@ void ClosestPointIndex::Impl::closest_by_fallback(const Vec3& q, std::vector<Can
   for (const VolumeTree<ConeVolume>& fan : f.fans) {
     // A fan wholly beyond reach costs one distance (its root's cheapest bound).
     const ConeVolume& root = fan.nodes[0].volume;
-    if ((q - root.apex).norm() - root.extent > search_reach(best, 0.0, absolute_tolerance, slack)) continue;
+    if ((q - root.apex).norm() - root.extent > search_reach(best, absolute_tolerance, slack)) continue;
     tests += fan.search(q, points, absolute_tolerance, slack, best, candidates);
   }
   triangle_tests += tests;

@@ -371,25 +371,26 @@ void Msdm2Engine::keep_collapse() {
   // (OpenMesh's, bit for bit), v0 without a ring, the faces' corners as the
   // collapse leaves them, the box without v0. The mesh catches up.
   mesh_.collapse(trial_collapse_);
-  // The trial appended every new ring; as collapse() leaves the pool, a ring
-  // of its old size goes back in place and the others stay appended, in
-  // order (the same contents either way: only the pool's growth, and so the
-  // memory, is collapse()'s).
-  std::size_t end = trial_pool_;
+  // The trial appended every predicted ring to the pool; each goes where
+  // after_collapse() puts the ring it reads from the mesh (replace_ring: in
+  // place when of the old size), so that the pool grows as collapse()'s.
+  kept_targets_.assign(d_.adj_target.begin() + std::ptrdiff_t(trial_pool_), d_.adj_target.end());
+  kept_betas_.assign(d_.adj_beta.begin() + std::ptrdiff_t(trial_pool_), d_.adj_beta.end());
+  kept_spans_.clear();
   for (std::size_t i = 0; i < affected_.size(); ++i) {
     const int v = affected_[i];
-    const int b = d_.adj_begin[v], size = d_.adj_end[v] - b;
-    const int to = size == saved_ranges_[i].second - saved_ranges_[i].first ? saved_ranges_[i].first : int(end);
-    if (to != b) {  // to < b: a copy forward is safe where the ranges overlap
-      std::copy(d_.adj_target.begin() + b, d_.adj_target.begin() + b + size, d_.adj_target.begin() + to);
-      std::copy(d_.adj_beta.begin() + b, d_.adj_beta.begin() + b + size, d_.adj_beta.begin() + to);
-    }
-    if (to == int(end)) end += std::size_t(size);
-    d_.adj_begin[v] = to;
-    d_.adj_end[v] = to + size;
+    kept_spans_.push_back({d_.adj_begin[v] - int(trial_pool_), d_.adj_end[v] - int(trial_pool_)});
+    d_.adj_begin[v] = saved_ranges_[i].first;
+    d_.adj_end[v] = saved_ranges_[i].second;
   }
-  d_.adj_target.resize(end);
-  d_.adj_beta.resize(end);
+  d_.adj_target.resize(trial_pool_);
+  d_.adj_beta.resize(trial_pool_);
+  for (std::size_t i = 0; i < affected_.size(); ++i) {
+    const auto [b, e] = kept_spans_[i];
+    targets_.assign(kept_targets_.begin() + b, kept_targets_.begin() + e);
+    betas_.assign(kept_betas_.begin() + b, kept_betas_.begin() + e);
+    replace_ring(affected_[i], targets_, betas_);
+  }
   if (tracker_) tracker_->keep();
   if (backward_) backward_->keep();
   if (msdm_) msdm_->keep();

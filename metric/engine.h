@@ -133,6 +133,8 @@ class Msdm2Engine {
   /// moved()'s work; the rings it rewrote in moved_rings_.
   void apply_moved(const std::vector<int>& vertices);
   void begin_trials();
+  /// Throws when a trial (a move or a collapse) is open: `what` may not run.
+  void refuse_during_trials(const char* what) const;
   bool needs_faces() const { return backward_ || msdm_; }
   Mesh& mesh_;
   Msdm2Sides sides_;
@@ -162,8 +164,10 @@ class Msdm2Engine {
   std::size_t trial_pool_ = 0;
   BoundingBox trial_collapse_box_;
   bool collapse_open_ = false;
-  /// Throws when a trial (a move or a collapse) is open: `what` may not run.
-  void refuse_during_trials(const char* what) const;
+  // keep_collapse(): the trial's rings, copied out of the pool's tail.
+  std::vector<int> kept_targets_;
+  std::vector<double> kept_betas_;
+  std::vector<std::pair<int, int>> kept_spans_;
   std::size_t compacted_size_ = 0;  // live halfedges at the last compaction check
   int threads_ = 1;                 // MSDM2: the options' threads (resolved)
 };

@@ -436,7 +436,9 @@ TEST_CASE("engine: a trial collapse kept equals the collapse made, bit for bit; 
       const Mesh::HalfedgeHandle h = random_collapse(a, rng);
       REQUIRE(h.is_valid());
       const EngineState before = state_of(*ea);
+      const Mesh::VertexHandle v0 = a.from_vertex_handle(h);
       const Msdm2Score tried = ea->try_collapse(h);
+      CHECK(!a.status(v0).deleted());  // the mesh waits for keep_collapse
       CHECK_THROWS_AS(ea->try_collapse(h), Error);  // one at a time
       CHECK_THROWS_AS(ea->score_after_collapse(h), Error);
       CHECK_THROWS_AS(ea->collapse(h), Error);
@@ -453,7 +455,7 @@ TEST_CASE("engine: a trial collapse kept equals the collapse made, bit for bit; 
       }
       eb->collapse(h);
       CHECK(state_of(*ea) == state_of(*eb));
-      CHECK(a.n_vertices() == b.n_vertices());
+      CHECK(a.status(v0).deleted());
       CHECK_THROWS_AS(ea->keep_collapse(), Error);  // none open
       CHECK_THROWS_AS(ea->undo_collapse(), Error);
     }
