@@ -14,8 +14,10 @@
 //                `--order quadric`; N plus the input's isolated vertices, which
 //                the tool counts and keeps), spawned as a separate process; when the
 //                tool has no such subcommand/option: "not available".
-// 2. Speed: decimating to 10%, OpenMesh plain quadric against ours, runs
-//    interleaved in the same process run, best and median of --speed-runs.
+// 2. Speed: decimating to 10%, OpenMesh plain quadric against ours (the
+//    default order and `--order quadric`, those of the two --methods lists;
+//    the default order when it lists neither), runs interleaved in the same
+//    process run, best and median of --speed-runs.
 //    OpenMesh's time is its decimation alone (in memory); ours is the JSON
 //    "seconds" of the tool (and the whole process's wall time).
 // 3. What blocks OpenMesh: the mesh's boundaries, components and non-manifold
@@ -316,11 +318,20 @@ struct QualityRow {
   std::string note;
 };
 
+/// One variant of ours in the speed test (the tool's default order, and the
+/// quadric order when --methods lists ours-quadric).
+struct OursSpeed {
+  std::string method;
+  std::size_t vertices = 0;
+  std::vector<double> seconds, wall, cpu;
+  std::string why;  ///< why it has no times
+};
+
 struct SpeedRow {
   std::string mesh;
-  std::size_t target = 0, om_vertices = 0, ours_vertices = 0;
-  std::vector<double> om, om_cpu, ours, ours_wall, ours_cpu;
-  std::string ours_why;
+  std::size_t target = 0, om_vertices = 0;
+  std::vector<double> om, om_cpu;
+  std::vector<OursSpeed> ours;
 };
 
 struct DiagRow {
@@ -467,39 +478,49 @@ int main(int argc, char** argv) {
       }
     }
 
-    // 2. Speed at 10%: OpenMesh and ours interleaved.
+    // 2. Speed at 10%: OpenMesh and each variant of ours listed interleaved
+    // (ours: the default order; ours-quadric: --order quadric; ours alone
+    // when --methods lists neither).
     if (args.speed_runs > 0) {
       SpeedRow s;
       s.mesh = in.label;
       s.target = std::size_t(std::llround(0.10 * double(input_vertices)));
-      const std::string out = args.out + "/" + stem + "_speed_ours.off";
+      for (const std::string m : {"ours", "ours-quadric"})
+        if (std::count(args.methods.begin(), args.methods.end(), m)) s.ours.push_back({m, 0, {}, {}, {}, ""});
+      if (s.ours.empty()) s.ours.push_back({"ours", 0, {}, {}, {}, ""});
       for (int run = 0; run < args.speed_runs; ++run) {
         const auto om = bench::simplify_openmesh(mesh, s.target);
         s.om.push_back(om.seconds);
         s.om_cpu.push_back(om.cpu_seconds);
         s.om_vertices = bench::referenced_vertices(om.output);
-        if (unavailable.count("ours") || !s.ours_why.empty()) continue;
-        if (skip.count("ours")) {
-          s.ours_why = skip["ours"];
-          continue;
-        }
-        const Attempt t = run_ours(args, in.path, out, s.target + d.stats.isolated, {});
-        if (!t.ok) {
-          s.ours_why = t.available ? t.why : "not available (" + t.why + ")";
-          continue;
-        }
-        s.ours.push_back(t.seconds);
-        s.ours_wall.push_back(t.wall_seconds);
-        s.ours_cpu.push_back(t.cpu_seconds);
-        try {
-          s.ours_vertices = non_isolated(msdm::load_mesh(out));
-        } catch (const std::exception&) {
+        for (OursSpeed& o : s.ours) {
+          if (unavailable.count("ours") || !o.why.empty()) continue;
+          if (skip.count(o.method)) {
+            o.why = skip[o.method];
+            continue;
+          }
+          const std::string out = args.out + "/" + stem + "_speed_" + o.method + ".off";
+          const Attempt t = run_ours(args, in.path, out, s.target + d.stats.isolated, ours_flags().at(o.method));
+          if (!t.ok) {
+            o.why = t.available ? t.why : "not available (" + t.why + ")";
+            continue;
+          }
+          o.seconds.push_back(t.seconds);
+          o.wall.push_back(t.wall_seconds);
+          o.cpu.push_back(t.cpu_seconds);
+          try {
+            o.vertices = non_isolated(msdm::load_mesh(out));
+          } catch (const std::exception&) {
+          }
         }
       }
-      if (unavailable.count("ours") && s.ours_why.empty()) s.ours_why = "not available (" + unavailable["ours"] + ")";
-      std::cout << "  speed 10%: OpenMesh best " << fixed(best_of(s.om), 3) << " s"
-                << (s.ours.empty() ? ", ours: " + s.ours_why : ", ours best " + fixed(best_of(s.ours), 3) + " s")
-                << "\n";
+      std::cout << "  speed 10%: OpenMesh best " << fixed(best_of(s.om), 3) << " s";
+      for (OursSpeed& o : s.ours) {
+        if (unavailable.count("ours") && o.why.empty()) o.why = "not available (" + unavailable["ours"] + ")";
+        std::cout << ", " << method_label(o.method)
+                  << (o.seconds.empty() ? ": " + o.why : " best " + fixed(best_of(o.seconds), 3) + " s");
+      }
+      std::cout << "\n";
       speed.push_back(s);
     }
 
@@ -580,23 +601,24 @@ int main(int argc, char** argv) {
   if (!speed.empty()) {
     std::cout << "\n### Speed: decimating to 10%\n\n"
               << "| mesh | target | OpenMesh vertices | OpenMesh best s | OpenMesh median s | OpenMesh CPU s (best) | ours "
-                 "vertices | ours best s | ours median s | ours process wall s / CPU s (best) | ours / OpenMesh (best) | "
-                 "met (at most 1.5x) |\n"
-              << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
-    for (const auto& s : speed) {
-      std::cout << "| " << s.mesh << " | " << thousands(s.target) << " | " << thousands(s.om_vertices) << " | "
-                << fixed(best_of(s.om), 3) << " | " << fixed(median_of(s.om), 3) << " | " << fixed(best_of(s.om_cpu), 3)
-                << " | ";
-      if (s.ours.empty()) {
-        std::cout << "- | - | - | - | - | " << s.ours_why << " |\n";
-        continue;
+                 "| ours vertices | ours best s | ours median s | ours process wall s / CPU s (best) | ours / OpenMesh "
+                 "(best) | met (at most 1.5x) |\n"
+              << "|---|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---|\n";
+    for (const auto& s : speed)
+      for (const OursSpeed& o : s.ours) {
+        std::cout << "| " << s.mesh << " | " << thousands(s.target) << " | " << thousands(s.om_vertices) << " | "
+                  << fixed(best_of(s.om), 3) << " | " << fixed(median_of(s.om), 3) << " | "
+                  << fixed(best_of(s.om_cpu), 3) << " | " << method_label(o.method) << " | ";
+        if (o.seconds.empty()) {
+          std::cout << "- | - | - | - | - | " << o.why << " |\n";
+          continue;
+        }
+        const double ratio = best_of(o.seconds) / best_of(s.om);
+        std::cout << thousands(o.vertices) << " | " << fixed(best_of(o.seconds), 3) << " | "
+                  << fixed(median_of(o.seconds), 3) << " | " << fixed(best_of(o.wall), 3) << " / "
+                  << fixed(best_of(o.cpu), 3) << " | " << fixed(ratio, 2) << "x | "
+                  << (ratio <= 1.5 ? "yes" : "**no**") << " |\n";
       }
-      const double ratio = best_of(s.ours) / best_of(s.om);
-      std::cout << thousands(s.ours_vertices) << " | " << fixed(best_of(s.ours), 3) << " | "
-                << fixed(median_of(s.ours), 3) << " | " << fixed(best_of(s.ours_wall), 3) << " / "
-                << fixed(best_of(s.ours_cpu), 3) << " | " << fixed(ratio, 2)
-                << "x | " << (ratio <= 1.5 ? "yes" : "**no**") << " |\n";
-    }
     std::cout << "\nruns per side: " << args.speed_runs << "\n";
   }
 
