@@ -26,10 +26,21 @@ struct Msdm2Options {
 };
 
 /// One direction: the degraded mesh D's vertices against the reference R.
+/// Wall-clock seconds of the steps of one full evaluation (a profile, not
+/// part of the result: no value depends on it).
+struct Msdm2Phases {
+  double index = 0.0;       ///< building the closest-point index over R
+  double projection = 0.0;  ///< the closest point on R of every vertex of D (step 1)
+  double curvature = 0.0;   ///< D's and R's curvature fields and R's matched to D's vertices (step 2)
+  double windows = 0.0;     ///< every window's statistics and scores, pooled (steps 2-3)
+  double total() const { return index + projection + curvature + windows; }
+};
+
 struct Msdm2Direction {
   double value = 0.0;          ///< (mean over non-isolated vertices of D of local^3)^(1/3)
   std::vector<double> local;   ///< per vertex of D: mean of the per-scale scores (0 when isolated)
   std::size_t samples = 0;     ///< window samples visited, all scales
+  Msdm2Phases phases;          ///< msdm2_direction(): its steps' seconds
 };
 
 struct Msdm2Result {

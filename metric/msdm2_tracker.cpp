@@ -10,6 +10,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <tuple>
@@ -87,6 +88,15 @@ void Msdm2Tracker::full_evaluation() {
   const Surface& d = m.d;
   const int nv = int(d.vertex_count());
   const int threads = m.threads;
+  using Clock = std::chrono::steady_clock;
+  auto since = [](Clock::time_point& t) {  // seconds since t; t moves to now
+    const Clock::time_point now = Clock::now();
+    const double s = std::chrono::duration<double>(now - t).count();
+    t = now;
+    return s;
+  };
+  Clock::time_point t = Clock::now();
+  phases_ = {};
   m.box = d.bbox;
   maxdim_ = d.maxdim();  // SPEC: maxdim is taken from D
   if (!(maxdim_ > 0.0) || !std::isfinite(maxdim_))
@@ -105,6 +115,7 @@ void Msdm2Tracker::full_evaluation() {
   // memory).
   m.face.assign(nv, -1);
   if (!m.index) m.index = std::make_unique<ClosestPointIndex>(r, threads);
+  phases_.index = since(t);
   {
     std::vector<WindowPoint>& point = win.points();
     const ClosestPointIndex& index = *m.index;
@@ -117,6 +128,7 @@ void Msdm2Tracker::full_evaluation() {
     }
   }
   if (!m.incremental) m.index.reset();
+  phases_.projection = since(t);
 
   // Step 2, curvatures: D's field and the matched field of R, every scale in
   // one walk per vertex; D's straight into the windows' data.
@@ -133,6 +145,7 @@ void Msdm2Tracker::full_evaluation() {
     if (m.incremental) m.kr = std::move(kr);
   }
   if (!m.incremental) std::vector<int>().swap(m.face);
+  phases_.curvature = since(t);
 
   // Step 2, windows; step 3: local = mean of the scales; global = cubic mean
   // over the vertices that have a window (isolated vertices are left out:
@@ -142,6 +155,7 @@ void Msdm2Tracker::full_evaluation() {
   m.pooled.set_all(local_, [&](int v) { return !d.isolated(v); });
   m.pooled.total(pooled_sum_, counted_, value_);
   walked_ = counted_;
+  phases_.windows = since(t);
   if (m.incremental) m.grid.build(d, m.rw[0]);
 }
 

@@ -47,10 +47,15 @@ class Msdm2DirectionState {
     out.value = value_;
     out.local = local_;
     out.samples = samples_;
+    out.phases = phases_;
     return out;
   }
+  /// The steps' seconds of the last full evaluation (Msdm2Tracker; zero for
+  /// the reverse tracker).
+  const Msdm2Phases& phases() const { return phases_; }
 
  protected:
+  Msdm2Phases phases_;
   double value_ = 0.0, pooled_sum_ = 0.0;
   std::size_t counted_ = 0, samples_ = 0, walked_ = 0;
   std::vector<double> local_;

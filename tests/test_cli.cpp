@@ -46,6 +46,17 @@ TEST_CASE("compare --json prints exactly one object with the contract's fields")
   CHECK(j["vertices"]["test"] == 642);
   CHECK(j["seconds"].get<double>() >= 0.0);
   CHECK(j["load_seconds"].get<double>() > 0.0);  // reading two files takes time
+  // MSDM2's steps: four, each measured, together within `seconds`.
+  const json& p = j["msdm2_phases"];
+  REQUIRE(p.is_object());
+  CHECK(p.size() == 4);
+  double steps = 0.0;
+  for (const char* step : {"index", "projection", "curvature", "windows"}) {
+    INFO(step);
+    CHECK(p[step].get<double>() > 0.0);
+    steps += p[step].get<double>();
+  }
+  CHECK(steps <= j["seconds"].get<double>());
 }
 
 TEST_CASE("--json with a path that is not UTF-8: the object is printed, its other bytes as U+FFFD") {

@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <fstream>
 
@@ -463,4 +464,24 @@ TEST_CASE("boundaries, several components and degenerate triangles are handled")
   CHECK(std::isfinite(r.value));
   CHECK(r.value > 0.0);
   for (double l : r.forward.local) CHECK(std::isfinite(l));
+}
+
+TEST_CASE("the steps' seconds are measured: each within the call's own time, both directions") {
+  const Surface ref = noisy_sphere(0.0, 1, 5);
+  const Surface deg = noisy_sphere(0.004, 3, 5);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Msdm2Result r = msdm2(ref, deg, true);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (const Msdm2Direction* d : {&r.forward, &r.backward}) {
+    const Msdm2Phases& p = d->phases;
+    INFO("index " << p.index << " projection " << p.projection << " curvature " << p.curvature << " windows "
+                  << p.windows << ", the call " << wall);
+    // Every step takes time (a clock tick at least: the sphere has 10k vertices).
+    CHECK(p.index > 0.0);
+    CHECK(p.projection > 0.0);
+    CHECK(p.curvature > 0.0);
+    CHECK(p.windows > 0.0);
+  }
+  // Both directions' steps happen within the call, one after the other.
+  CHECK(r.forward.phases.total() + r.backward.phases.total() <= wall);
 }

@@ -262,7 +262,15 @@ int run_compare(const CompareOptions& o) {
       j["moments"] = {{"L", m1->moment_L}, {"C", m1->moment_C}, {"S", m1->moment_S}};
       j["mos"] = psychometric(m1->value);  // seed eq. 17, watermarking fit
     }
-    if (m2) j["samples"] = m2->forward.samples + m2->backward.samples;
+    if (m2) {
+      j["samples"] = m2->forward.samples + m2->backward.samples;
+      // MSDM2's steps, both directions added (a profile: `seconds` holds them and the rest).
+      const Msdm2Phases &f = m2->forward.phases, &b = m2->backward.phases;
+      j["msdm2_phases"] = {{"index", f.index + b.index},
+                           {"projection", f.projection + b.projection},
+                           {"curvature", f.curvature + b.curvature},
+                           {"windows", f.windows + b.windows}};
+    }
     j["peak_rss_bytes"] = peak_rss_bytes();
     std::cout << json_text(j) << "\n";
   } else {
