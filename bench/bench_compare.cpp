@@ -278,7 +278,10 @@ struct Row {
   int threads = 0;
   std::optional<ProcessRun> process;
   std::optional<double> authors_seconds;
+  std::optional<msdm::Msdm2Phases> phases;  ///< MSDM2: each step's least seconds over the runs
   double ns_per_sample() const { return samples ? timing.best * 1e9 / double(samples) : 0.0; }
+  /// The windows' step alone per sample (MSDM2).
+  double windows_ns_per_sample() const { return samples && phases ? phases->windows * 1e9 / double(samples) : 0.0; }
   std::optional<double> bytes_per_vertex() const {
     if (!process || !process->ok) return std::nullopt;
     return double(process->max_rss_kib) * 1024.0 / double(v_ref + v_test);
@@ -388,7 +391,18 @@ int main(int argc, char** argv) {
       opt.threads = args.threads;
       msdm::Msdm2Result result;
       Row row;
-      row.timing = time_runs(args.runs, args.max_run_seconds, [&] { result = msdm::msdm2(ref, test, false, opt); });
+      msdm::Msdm2Phases least;
+      bool first = true;
+      row.timing = time_runs(args.runs, args.max_run_seconds, [&] {
+        result = msdm::msdm2(ref, test, false, opt);
+        const msdm::Msdm2Phases& p = result.forward.phases;
+        least.index = first ? p.index : std::min(least.index, p.index);
+        least.projection = first ? p.projection : std::min(least.projection, p.projection);
+        least.curvature = first ? p.curvature : std::min(least.curvature, p.curvature);
+        least.windows = first ? p.windows : std::min(least.windows, p.windows);
+        first = false;
+      });
+      row.phases = least;
       fill_row(row, "MSDM2");
       row.value = result.value;
       row.samples = result.forward.samples;
@@ -458,6 +472,21 @@ int main(int argc, char** argv) {
     std::cout << (above ? fixed(*above, 0) : std::string("-")) << " |\n";
   }
 
+  // MSDM2's steps (Msdm2Direction::phases), each the least over the runs.
+  std::cout << "\nMSDM2's steps, least seconds over the runs (ms; the windows' step per window sample; "
+               "the rest per vertex of the pair):\n\n"
+            << "| mesh | index ms | projection ms | curvature ms | windows ms | windows ns/sample | "
+               "index + projection + curvature, ns/vertex |\n"
+            << "|---|---:|---:|---:|---:|---:|---:|\n";
+  for (const Row& r : rows) {
+    if (!r.phases) continue;
+    const msdm::Msdm2Phases& p = *r.phases;
+    std::cout << "| " << r.label << " (" << short_count(r.v_ref) << ") | " << fixed(1e3 * p.index, 1) << " | "
+              << fixed(1e3 * p.projection, 1) << " | " << fixed(1e3 * p.curvature, 1) << " | "
+              << fixed(1e3 * p.windows, 1) << " | " << fixed(r.windows_ns_per_sample(), 1) << " | "
+              << fixed((p.index + p.projection + p.curvature) * 1e9 / double(r.v_ref + r.v_test), 1) << " |\n";
+  }
+
   if (idle_rss_kib)
     std::cout << "\npeak RSS of an idle `msdm --version` process: " << fixed(double(*idle_rss_kib) / 1024.0, 1)
               << " MiB (included in every peak RSS above)\n";
@@ -492,6 +521,21 @@ int main(int argc, char** argv) {
               << short_count((*lo)->v_ref) << ", " << fixed((*hi)->ns_per_sample(), 1) << " ns at "
               << short_count((*hi)->v_ref) << ") | " << (metric == "MSDM2" ? (spread <= 1.5 ? "yes" : "**no**") : "-")
               << " |\n";
+  }
+  {
+    // Not the target (that is the whole time per sample, above): the
+    // windows' step alone, the part whose work grows with the samples.
+    const auto v = rows_of("MSDM2");
+    if (v.size() >= 2 && v.front()->phases) {
+      const auto [lo, hi] = std::minmax_element(v.begin(), v.end(), [](const Row* a, const Row* b) {
+        return a->windows_ns_per_sample() < b->windows_ns_per_sample();
+      });
+      std::cout << "| MSDM2 windows' step alone per window sample, " << short_count(v.front()->v_ref) << " to "
+                << short_count(v.back()->v_ref) << " | (not a target: the step that grows with the samples) | "
+                << fixed((*hi)->windows_ns_per_sample() / (*lo)->windows_ns_per_sample(), 2) << "x ("
+                << fixed((*lo)->windows_ns_per_sample(), 1) << " ns at " << short_count((*lo)->v_ref) << ", "
+                << fixed((*hi)->windows_ns_per_sample(), 1) << " ns at " << short_count((*hi)->v_ref) << ") | - |\n";
+    }
   }
   for (const std::string metric : {"MSDM2", "MSDM"}) {
     const Row *worst = nullptr, *largest = nullptr;
