@@ -494,7 +494,7 @@ int main(int argc, char** argv) {
         s.om_cpu.push_back(om.cpu_seconds);
         s.om_vertices = bench::referenced_vertices(om.output);
         for (OursSpeed& o : s.ours) {
-          if (unavailable.count("ours") || !o.why.empty()) continue;
+          if (unavailable.count(o.method) || !o.why.empty()) continue;
           if (skip.count(o.method)) {
             o.why = skip[o.method];
             continue;
@@ -516,7 +516,7 @@ int main(int argc, char** argv) {
       }
       std::cout << "  speed 10%: OpenMesh best " << fixed(best_of(s.om), 3) << " s";
       for (OursSpeed& o : s.ours) {
-        if (unavailable.count("ours") && o.why.empty()) o.why = "not available (" + unavailable["ours"] + ")";
+        if (unavailable.count(o.method) && o.why.empty()) o.why = "not available (" + unavailable[o.method] + ")";
         std::cout << ", " << method_label(o.method)
                   << (o.seconds.empty() ? ": " + o.why : " best " + fixed(best_of(o.seconds), 3) + " s");
       }
