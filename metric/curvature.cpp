@@ -82,10 +82,13 @@ void vertex_curvatures(const Surface& s, int o, const double* r, int count, Floo
       continue;
     }
     double r2[kFloodRegions];
-    Eigen::Matrix3d tensor[kFloodRegions];
+    // Each radius's tensor, its lower triangle only (xx, yx, zx, yy, zy, zz):
+    // the tensor is symmetric and the eigenvalues read the lower triangle
+    // alone, so two thirds of the stores per edge and scale.
+    double lower[kFloodRegions][6];
     for (int j = 0; j < m; ++j) {
       r2[j] = r[j0 + j] * r[j0 + j];
-      tensor[j].setZero();
+      std::fill(lower[j], lower[j] + 6, 0.0);
     }
     // The regions of the radii are nested: one walk serves them all.
     flood_nested(
@@ -105,14 +108,27 @@ void vertex_curvatures(const Surface& s, int o, const double* r, int count, Floo
               const double len = ec.norm();
               if (len > 0.0) {
                 const double f = (clip.t < 0.0 ? -beta : beta) / len;
-                tensor[j].noalias() += f * (ec * ec.transpose());
+                // f e e^T, entry (i, k) made as (f e_i) e_k (as Eigen's f * (e * e^T) does).
+                const double fx = f * ec.x(), fy = f * ec.y(), fz = f * ec.z();
+                double* t = lower[j];
+                t[0] += fx * ec.x();
+                t[1] += fy * ec.x();
+                t[2] += fz * ec.x();
+                t[3] += fy * ec.y();
+                t[4] += fz * ec.y();
+                t[5] += fz * ec.z();
               }
             }
             if (!clip.clipped) enter |= 1u << j;  // step 4
           }
           return enter;
         });
-    for (int j = 0; j < m; ++j) out[j0 + j] = principal_from_tensor(tensor[j], r[j0 + j]);
+    for (int j = 0; j < m; ++j) {
+      const double* t = lower[j];
+      Eigen::Matrix3d tensor;
+      tensor << t[0], t[1], t[2], t[1], t[3], t[4], t[2], t[4], t[5];
+      out[j0 + j] = principal_from_tensor(tensor, r[j0 + j]);
+    }
   }
 }
 
