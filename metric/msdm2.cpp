@@ -151,6 +151,30 @@ void msdm2_windows(const WindowField& f, int v, std::uint64_t mask, Msdm2Scratch
     // inside" bound of clip_window.
     double r2[kFloodRegions], inside[kFloodRegions];
     const double* k0 = f.k + 2 * s0;  // vertex i, scale s0 + j: k0[i * stride + 2 j] (W), + 1 (matched)
+    // Each scale's columns held as plain pointers and counts during the walk
+    // (WindowSamples::push re-reads its vector's size at every sample).
+    struct Columns {
+      double *k1, *k2, *w1, *w2;
+      std::size_t n, cap;
+    } col[kFloodRegions];
+    auto bind = [&](int j) {
+      WindowSamples& c = sc.samples[j];
+      col[j] = {c.k1.data(), c.k2.data(), c.w1.data(), c.w2.data(), c.n, c.k1.size()};
+    };
+    auto put = [&](int j, double a, double b, double c, double d) {
+      Columns& o = col[j];
+      if (o.n == o.cap) {  // full: WindowSamples grows it
+        sc.samples[j].n = o.n;
+        sc.samples[j].push(a, b, c, d);
+        bind(j);
+        return;
+      }
+      o.k1[o.n] = a;
+      o.k2[o.n] = b;
+      o.w1[o.n] = c;
+      o.w2[o.n] = d;
+      ++o.n;
+    };
     for (unsigned b = bits0; b != 0; b &= b - 1) {
       const int j = __builtin_ctz(b);
       r2[j] = f.rw[s0 + j] * f.rw[s0 + j];
@@ -158,6 +182,7 @@ void msdm2_windows(const WindowField& f, int v, std::uint64_t mask, Msdm2Scratch
       sc.samples[j].n = 0;
       const double* kv = k0 + std::size_t(v) * stride + 2 * j;
       sc.samples[j].push(kv[0], kv[1], 0.0, 0.0);  // the centre, at distance 0 on both sides (weight 1)
+      bind(j);
     }
     // The samples' weights first hold squared distances (to P on W's side,
     // to P's projection on the other); they become Gaussian weights below.
@@ -185,8 +210,8 @@ void msdm2_windows(const WindowField& f, int v, std::uint64_t mask, Msdm2Scratch
               // p1m + t (p2m - p1m) (paper eq. 9).
               const double t = clip.t;
               const Vec3 p2 = x[p].proj + t * (x[q].proj - x[p].proj);
-              sc.samples[j].push((1.0 - t) * kp[2 * j] + t * kq[2 * j], (1.0 - t) * kp[2 * j + 1] + t * kq[2 * j + 1],
-                                 (x[p].p + t * e - o).squaredNorm(), (p2 - om).squaredNorm());
+              put(j, (1.0 - t) * kp[2 * j] + t * kq[2 * j], (1.0 - t) * kp[2 * j + 1] + t * kq[2 * j + 1],
+                  (x[p].p + t * e - o).squaredNorm(), (p2 - om).squaredNorm());
             }
           }
           const unsigned fresh = enter & ~reached;  // newly reached vertex
@@ -194,7 +219,7 @@ void msdm2_windows(const WindowField& f, int v, std::uint64_t mask, Msdm2Scratch
             const double d1 = (x[q].p - o).squaredNorm(), d2 = (x[q].proj - om).squaredNorm();
             for (unsigned b = fresh; b != 0; b &= b - 1) {
               const int j = __builtin_ctz(b);
-              sc.samples[j].push(kq[2 * j], kq[2 * j + 1], d1, d2);
+              put(j, kq[2 * j], kq[2 * j + 1], d1, d2);
             }
           }
           return enter;
@@ -202,6 +227,7 @@ void msdm2_windows(const WindowField& f, int v, std::uint64_t mask, Msdm2Scratch
     for (unsigned b = bits0; b != 0; b &= b - 1) {
       const int j = __builtin_ctz(b);
       WindowSamples& c = sc.samples[j];
+      c.n = col[j].n;
       const double inv2s2 = 1.0 / (2.0 * (f.rw[s0 + j] / 2.0) * (f.rw[s0 + j] / 2.0));  // Gaussian of sigma rw / 2
       gaussian_weights(c.w1.data() + 1, c.n - 1, inv2s2);
       gaussian_weights(c.w2.data() + 1, c.n - 1, inv2s2);
