@@ -84,7 +84,7 @@ void vertex_curvatures(const Surface& s, int o, const double* r, int count, Floo
     double r2[kFloodRegions];
     // Each radius's tensor, its lower triangle only (xx, yx, zx, yy, zy, zz):
     // the tensor is symmetric and the eigenvalues read the lower triangle
-    // alone, so two thirds of the stores per edge and scale.
+    // alone, so a third fewer loads and stores per edge and scale.
     double lower[kFloodRegions][6];
     for (int j = 0; j < m; ++j) {
       r2[j] = r[j0 + j] * r[j0 + j];

@@ -25,7 +25,6 @@ struct Msdm2Options {
   int threads = 0;  ///< <= 0: all cores; the result does not depend on it
 };
 
-/// One direction: the degraded mesh D's vertices against the reference R.
 /// Wall-clock seconds of the steps of one full evaluation (a profile, not
 /// part of the result: no value depends on it).
 struct Msdm2Phases {
@@ -36,6 +35,7 @@ struct Msdm2Phases {
   double total() const { return index + projection + curvature + windows; }
 };
 
+/// One direction: the degraded mesh D's vertices against the reference R.
 struct Msdm2Direction {
   double value = 0.0;          ///< (mean over non-isolated vertices of D of local^3)^(1/3)
   std::vector<double> local;   ///< per vertex of D: mean of the per-scale scores (0 when isolated)
