@@ -90,7 +90,6 @@ class WindowNearest {
       cy_.resize(n);
       cz_.resize(n);
       ci_.resize(n);
-      dist_.resize(n);
     }
     if (std::max(largest_cell(sets_[0]), largest_cell(sets_[1])) <= kMaxPerCell) {
       mode_ = Mode::shared;
@@ -341,7 +340,7 @@ class WindowNearest {
             cx_[m] = en.p.x();
             cy_[m] = en.p.y();
             cz_[m] = en.p.z();
-            ci_[m] = en.index;
+            ci_[m] = double(en.index);
           }
         // Every point of P outside the block lies in a column >= cu + 2 or
         // <= cu - 2, or a row >= cv + 2 or <= cv - 2.
@@ -352,11 +351,10 @@ class WindowNearest {
         for (int qi = qb; qi < qe; ++qi) {
           const Entry& qen = Q.entries[qi];
           const Vec3& q = qen.p;
-          // The distances (independent of one another) and their minimum ...
-          double bd = block_distances(q, m);
+          // The least distance to the block and the lowest index at it.
+          std::size_t best;
+          double bd = block_nearest(q, m, best);
           distances_ += std::size_t(m);
-          // ... then the lowest index at that minimum.
-          std::size_t best = lowest_index_at(bd, m);
           const double qu = q[g.au], qv = q[g.av];
           const double gu = std::min(beyond_u_hi - qu, qu - beyond_u_lo);
           const double gv = std::min(beyond_v_hi - qv, qv - beyond_v_lo);
@@ -371,49 +369,47 @@ class WindowNearest {
       }
   }
 
-  /// dist_[j] for the m gathered points, and their minimum (+inf if none).
-  double block_distances(const Vec3& q, int m) {
+  /// The least squared distance from q to the m gathered points (+inf if
+  /// none), and in `index` the lowest index at it (SIZE_MAX if none: then
+  /// every later candidate is taken on its merits): the lexicographic
+  /// minimum of (squared distance, index), kept per SSE2 lane in one pass
+  /// (the indices as doubles, exact: a window's points number far below
+  /// 2^53) and the two lanes and the odd last point merged at the end.
+  double block_nearest(const Vec3& q, int m, std::size_t& index) const {
     const double inf = std::numeric_limits<double>::infinity();
-    double lo = inf;
+    const double *cx = cx_.data(), *cy = cy_.data(), *cz = cz_.data(), *ci = ci_.data();
+    double lo = inf, at = inf;  // the least distance, and the least index at it
     int j = 0;
 #if defined(__SSE2__)
     const __m128d qx = _mm_set1_pd(q.x()), qy = _mm_set1_pd(q.y()), qz = _mm_set1_pd(q.z());
-    __m128d lo2 = _mm_set1_pd(inf);
+    __m128d lo2 = _mm_set1_pd(inf), at2 = _mm_set1_pd(inf);
     for (; j + 2 <= m; j += 2) {
-      const __m128d dx = _mm_sub_pd(qx, _mm_loadu_pd(cx_.data() + j));
-      const __m128d dy = _mm_sub_pd(qy, _mm_loadu_pd(cy_.data() + j));
-      const __m128d dz = _mm_sub_pd(qz, _mm_loadu_pd(cz_.data() + j));
+      const __m128d dx = _mm_sub_pd(qx, _mm_loadu_pd(cx + j));
+      const __m128d dy = _mm_sub_pd(qy, _mm_loadu_pd(cy + j));
+      const __m128d dz = _mm_sub_pd(qz, _mm_loadu_pd(cz + j));
       const __m128d d = _mm_add_pd(_mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)), _mm_mul_pd(dz, dz));
-      _mm_storeu_pd(dist_.data() + j, d);
+      const __m128d i = _mm_loadu_pd(ci + j);
+      const __m128d lower = _mm_cmplt_pd(d, lo2), tie = _mm_cmpeq_pd(d, lo2);
+      const __m128d kept = _mm_or_pd(_mm_and_pd(tie, _mm_min_pd(at2, i)), _mm_andnot_pd(tie, at2));
+      at2 = _mm_or_pd(_mm_and_pd(lower, i), _mm_andnot_pd(lower, kept));
       lo2 = _mm_min_pd(lo2, d);
     }
-    lo = std::min(_mm_cvtsd_f64(lo2), _mm_cvtsd_f64(_mm_unpackhi_pd(lo2, lo2)));
+    const double lo_a = _mm_cvtsd_f64(lo2), lo_b = _mm_cvtsd_f64(_mm_unpackhi_pd(lo2, lo2));
+    const double at_a = _mm_cvtsd_f64(at2), at_b = _mm_cvtsd_f64(_mm_unpackhi_pd(at2, at2));
+    lo = std::min(lo_a, lo_b);
+    at = lo_a < lo_b ? at_a : lo_b < lo_a ? at_b : std::min(at_a, at_b);
 #endif
     for (; j < m; ++j) {
-      dist_[j] = squared_distance(q, cx_[j], cy_[j], cz_[j]);
-      lo = std::min(lo, dist_[j]);
-    }
-    return lo;
-  }
-
-  /// The lowest index among the gathered points at squared distance d
-  /// (SIZE_MAX if none: then every later candidate is taken on its merits).
-  std::size_t lowest_index_at(double d, int m) const {
-    std::size_t best = std::numeric_limits<std::size_t>::max();
-    int j = 0;
-#if defined(__SSE2__)
-    const __m128d dv = _mm_set1_pd(d);
-    for (; j + 2 <= m; j += 2) {
-      const int mask = _mm_movemask_pd(_mm_cmpeq_pd(_mm_loadu_pd(dist_.data() + j), dv));
-      if (mask) {
-        if (mask & 1) best = std::min(best, ci_[j]);
-        if (mask & 2) best = std::min(best, ci_[j + 1]);
+      const double d = squared_distance(q, cx[j], cy[j], cz[j]);
+      if (d < lo) {
+        lo = d;
+        at = ci[j];
+      } else if (d == lo) {
+        at = std::min(at, ci[j]);
       }
     }
-#endif
-    for (; j < m; ++j)
-      if (dist_[j] == d) best = std::min(best, ci_[j]);
-    return best;
+    index = at < inf ? std::size_t(at) : std::numeric_limits<std::size_t>::max();
+    return lo;
   }
 
   /// Continues the search for q (in cell (qc, qr) of g, its 3 x 3 block
@@ -485,8 +481,7 @@ class WindowNearest {
   std::vector<std::size_t> answer_;  ///< per distinct query, its nearest point
   std::vector<int> table_;           ///< distinct()'s hash table
   std::vector<double> coords_;
-  std::vector<double> cx_, cy_, cz_, dist_;  ///< the gathered block, and its distances
-  std::vector<std::size_t> ci_;
+  std::vector<double> cx_, cy_, cz_, ci_;  ///< the gathered block: coordinates, indices (exact as doubles)
 
  public:
   /// Squared distances measured since construction (the tests bound it).
