@@ -391,16 +391,15 @@ int main(int argc, char** argv) {
       opt.threads = args.threads;
       msdm::Msdm2Result result;
       Row row;
-      msdm::Msdm2Phases least;
-      bool first = true;
+      const double inf = std::numeric_limits<double>::infinity();
+      msdm::Msdm2Phases least{inf, inf, inf, inf};
       row.timing = time_runs(args.runs, args.max_run_seconds, [&] {
         result = msdm::msdm2(ref, test, false, opt);
         const msdm::Msdm2Phases& p = result.forward.phases;
-        least.index = first ? p.index : std::min(least.index, p.index);
-        least.projection = first ? p.projection : std::min(least.projection, p.projection);
-        least.curvature = first ? p.curvature : std::min(least.curvature, p.curvature);
-        least.windows = first ? p.windows : std::min(least.windows, p.windows);
-        first = false;
+        least.index = std::min(least.index, p.index);
+        least.projection = std::min(least.projection, p.projection);
+        least.curvature = std::min(least.curvature, p.curvature);
+        least.windows = std::min(least.windows, p.windows);
       });
       row.phases = least;
       fill_row(row, "MSDM2");
@@ -484,7 +483,7 @@ int main(int argc, char** argv) {
     std::cout << "| " << r.label << " (" << short_count(r.v_ref) << ") | " << fixed(1e3 * p.index, 1) << " | "
               << fixed(1e3 * p.projection, 1) << " | " << fixed(1e3 * p.curvature, 1) << " | "
               << fixed(1e3 * p.windows, 1) << " | " << fixed(r.windows_ns_per_sample(), 1) << " | "
-              << fixed((p.index + p.projection + p.curvature) * 1e9 / double(r.v_ref + r.v_test), 1) << " |\n";
+              << fixed((p.total() - p.windows) * 1e9 / double(r.v_ref + r.v_test), 1) << " |\n";
   }
 
   if (idle_rss_kib)

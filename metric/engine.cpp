@@ -172,7 +172,6 @@ void Msdm2Engine::begin_trials() {
 }
 
 void Msdm2Engine::try_moved(const std::vector<int>& vertices) {
-  if (trial_open_) throw Error("engine: a trial move is already open");
   refuse_during_trials("try_moved()");
   trial_points_.clear();
   for (int v : vertices) trial_points_.push_back({v, d_.points[v]});

@@ -28,7 +28,7 @@ struct Msdm2Options {
 /// Wall-clock seconds of the steps of one full evaluation (a profile, not
 /// part of the result: no value depends on it).
 struct Msdm2Phases {
-  double index = 0.0;       ///< building the closest-point index over R
+  double index = 0.0;       ///< the windows' arrays set up, and the closest-point index over R built
   double projection = 0.0;  ///< the closest point on R of every vertex of D (step 1)
   double curvature = 0.0;   ///< D's and R's curvature fields and R's matched to D's vertices (step 2)
   double windows = 0.0;     ///< every window's statistics and scores, pooled (steps 2-3)
